@@ -1,0 +1,37 @@
+# The two commands a user needs: `make repro` (the study) and `make test`.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+export PATH := $(abspath $(VENV))/bin:$(PATH)
+
+.PHONY: venv test lint format fmu repro bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[fmu,study,dev]'
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+lint: venv
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+format: venv
+	$(VENV)/bin/ruff check --fix .
+	$(VENV)/bin/ruff format .
+
+test: venv lint
+	$(PY) -m pytest -n 2 --durations=15
+
+fmu: venv
+	$(PY) -m study.build_fmu --out data/fmu/Arm3.fmu
+
+repro: venv
+	@if [ -f dvc.yaml ]; then dvc repro; else echo "repro: no dvc.yaml yet"; fi
+
+bench: venv
+	$(PY) tests/bench/bench_library.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -1,0 +1,141 @@
+"""Body parameters of the three-segment arm, in SI units, validated on construction."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from typing import Literal
+
+Convention = Literal["upright", "hanging"]
+Model = Literal["corrected", "printed"]
+
+CONVENTIONS: tuple[str, ...] = ("upright", "hanging")
+MODELS: tuple[str, ...] = ("corrected", "printed")
+
+# Field name -> unit, also used by the FMU's variable table and the MCAP metadata.
+UNITS: dict[str, str] = {
+    **{f"L{i}": "m" for i in (1, 2, 3)},
+    **{f"z{i}": "m" for i in (1, 2, 3)},
+    **{f"m{i}": "kg" for i in (1, 2, 3)},
+    "g": "m/s2",
+    **{f"I{i}": "kg.m2" for i in (1, 2, 3)},
+    **{f"c{i}": "N.m.s/rad" for i in (1, 2, 3)},
+}
+
+
+@dataclass(frozen=True, slots=True)
+class ArmParameters:
+    """Parameters of the planar three-segment arm (Al-Zu'be et al., section II.A).
+
+    Segment i runs from its proximal joint to its distal joint; it carries one
+    point mass ``m_i`` at distance ``z_i`` from the proximal joint, plus an optional
+    moment of inertia ``I_i`` about that mass point (0 gives the paper's point masses).
+    Segment 1 hangs from the fixed shoulder joint A at the origin.
+
+    Attributes
+    ----------
+    L1, L2, L3 : float
+        Segment lengths [m] (upper arm, forearm, hand). Paper: 0.36, 0.30, 0.20.
+    z1, z2, z3 : float
+        Distance from the proximal joint to the segment's mass point [m], in (0, L_i].
+        Paper: 0.16, 0.13, 0.10.
+    m1, m2, m3 : float
+        Point masses [kg]. Paper: 2.07, 1.16, 0.54.
+    g : float
+        Gravitational acceleration [m/s^2], >= 0. Paper: 9.81.
+    I1, I2, I3 : float
+        Moment of inertia of segment i about its mass point [kg m^2], >= 0. Default 0.
+    c1, c2, c3 : float
+        Viscous damping of the shoulder, elbow and wrist [N m s/rad], >= 0, acting on the
+        relative joint rates (u1, u2 - u1, u3 - u2). Default 0.
+    convention : {"upright", "hanging"}
+        ``"upright"`` is the paper's: y_i = +cos(theta_i) and P = +g m y, so theta = 0
+        points the arm straight up (an inverted pendulum). ``"hanging"``: y_i = -cos(theta_i),
+        so theta = 0 points straight down.
+
+    Raises
+    ------
+    ValueError
+        On construction, naming the offending field, for a non-finite value, m <= 0,
+        L <= 0, z outside (0, L], negative g, inertia or damping, or an unknown convention.
+    """
+
+    L1: float = 0.36
+    L2: float = 0.30
+    L3: float = 0.20
+    z1: float = 0.16
+    z2: float = 0.13
+    z3: float = 0.10
+    m1: float = 2.07
+    m2: float = 1.16
+    m3: float = 0.54
+    g: float = 9.81
+    I1: float = 0.0
+    I2: float = 0.0
+    I3: float = 0.0
+    c1: float = 0.0
+    c2: float = 0.0
+    c3: float = 0.0
+    convention: Convention = "upright"
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            if f.name == "convention":
+                continue
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"{f.name} must be a real number, got {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"{f.name} must be finite, got {value!r}")
+            # Store plain floats so hashing, equality and the FMU state are type-stable.
+            object.__setattr__(self, f.name, float(value))
+        for i in (1, 2, 3):
+            L, z, m = getattr(self, f"L{i}"), getattr(self, f"z{i}"), getattr(self, f"m{i}")
+            if m <= 0.0:
+                raise ValueError(f"m{i} must be > 0 kg, got {m!r}")
+            if L <= 0.0:
+                raise ValueError(f"L{i} must be > 0 m, got {L!r}")
+            if not 0.0 < z <= L:
+                raise ValueError(f"z{i} must lie in (0, L{i}] = (0, {L!r}] m, got {z!r}")
+            for name in (f"I{i}", f"c{i}"):
+                if getattr(self, name) < 0.0:
+                    raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        if self.g < 0.0:
+            raise ValueError(f"g must be >= 0 m/s^2, got {self.g!r}")
+        if self.convention not in CONVENTIONS:
+            raise ValueError(f"convention must be one of {CONVENTIONS}, got {self.convention!r}")
+
+    @property
+    def sign(self) -> float:
+        """+1 for the upright (paper) convention, -1 for hanging: y_i = sign * cos(theta_i)."""
+        return 1.0 if self.convention == "upright" else -1.0
+
+    @property
+    def lengths(self) -> tuple[float, float, float]:
+        """(L1, L2, L3) [m]."""
+        return (self.L1, self.L2, self.L3)
+
+    @property
+    def coms(self) -> tuple[float, float, float]:
+        """(z1, z2, z3) [m]."""
+        return (self.z1, self.z2, self.z3)
+
+    @property
+    def masses(self) -> tuple[float, float, float]:
+        """(m1, m2, m3) [kg]."""
+        return (self.m1, self.m2, self.m3)
+
+    def replace(self, **changes: float | str) -> ArmParameters:
+        """A validated copy with ``changes`` applied (``dataclasses.replace``)."""
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict[str, float | str]:
+        """Every field by name; numbers in the SI units of ``UNITS``."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def check_model(model: str) -> str:
+    """Return ``model`` if it is ``"corrected"`` or ``"printed"``, else raise ValueError."""
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {MODELS}, got {model!r}")
+    return model
