@@ -1,0 +1,542 @@
+"""The pythonfmu slave of Arm3.fmu: FMI bookkeeping only, the physics is ``arm3``'s.
+
+Every variable is declared once, in ``VARIABLES`` (registration order = value reference),
+and ``study/fmu_xml.py`` reads the same table to write units into modelDescription.xml.
+
+Status mapping of pythonfmu 0.7 (see docs/fmu.md): an exception in any callback becomes
+fmi2Fatal and kills the instance, so every callback here catches its errors; ``do_step``
+returning False gives fmi2Discard. Setters cannot report failure, so a bad parameter is
+logged at error level when initialization ends and every later ``do_step`` discards.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from math import cos, sin
+from typing import NamedTuple
+
+from arm3 import (
+    UNITS,
+    ArmParameters,
+    IntegrationError,
+    IntegratorState,
+    Tolerances,
+    advance,
+    make_rhs,
+)
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Slave, Real
+from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
+
+# References to the entry script's globals (see arm3_fmu.py); never read.
+KEEPALIVE: list = []
+
+STATE_FORMAT = "arm3-fmu-state/1"
+
+
+class Var(NamedTuple):
+    """One FMU variable: FMI attributes, unit (None for Booleans) and start value."""
+
+    name: str
+    type: str  # "Real" | "Boolean"
+    causality: str  # parameter | input | output
+    variability: str  # fixed | continuous
+    initial: str | None  # exact | calculated | None (inputs)
+    unit: str | None
+    start: float | bool | None
+    description: str
+
+
+_PAPER = ArmParameters()
+_PARAM_TEXT = {
+    "L": ("upper-arm", "forearm", "hand"),
+    "z": ("upper-arm", "forearm", "hand"),
+    "m": ("upper-arm", "forearm", "hand"),
+    "I": ("upper-arm", "forearm", "hand"),
+    "c": ("shoulder", "elbow", "wrist"),
+}
+_PARAM_KIND = {
+    "L": "length of the {} segment",
+    "z": "distance from the proximal joint to the {} mass point",
+    "m": "{} point mass",
+    "I": "{} moment of inertia about its mass point",
+    "c": "{} joint viscous damping",
+}
+
+
+def _param_description(name: str) -> str:
+    if name == "g":
+        return "gravitational acceleration"
+    return _PARAM_KIND[name[0]].format(_PARAM_TEXT[name[0]][int(name[1]) - 1])
+
+
+def _real(name, causality, variability, initial, unit, start, text) -> Var:
+    return Var(name, "Real", causality, variability, initial, unit, start, f"{text} [{unit}]")
+
+
+VARIABLES: tuple[Var, ...] = (
+    *(
+        _real(n, "parameter", "fixed", "exact", u, getattr(_PAPER, n), _param_description(n))
+        for n, u in UNITS.items()
+    ),
+    Var(
+        "hanging",
+        "Boolean",
+        "parameter",
+        "fixed",
+        "exact",
+        None,
+        False,
+        "false: theta = 0 points up (the paper's convention, y = +cos); true: down (y = -cos)",
+    ),
+    _real("rtol", "parameter", "fixed", "exact", "1", 1e-12, "relative tolerance of the DOPRI5"),
+    _real("atol", "parameter", "fixed", "exact", "1", 1e-12, "absolute tolerance of the DOPRI5"),
+    *(
+        _real(
+            f"theta{i}", "output", "continuous", "exact", "rad", 0.0, f"{seg} angle from vertical"
+        )
+        for i, seg in ((1, "upper-arm"), (2, "forearm"), (3, "hand"))
+    ),
+    *(
+        _real(
+            f"omega{i}", "output", "continuous", "exact", "rad/s", 1.0, f"angular rate of theta{i}"
+        )
+        for i in (1, 2, 3)
+    ),
+    *(
+        _real(
+            f"tau{i}", "input", "continuous", None, "N.m", 0.0, f"{j} joint torque on segment {i}"
+        )
+        for i, j in ((1, "shoulder"), (2, "elbow"), (3, "wrist"))
+    ),
+    _real("hand_x", "output", "continuous", "calculated", "m", None, "hand x from the shoulder"),
+    _real(
+        "hand_y", "output", "continuous", "calculated", "m", None, "hand y (up) from the shoulder"
+    ),
+    _real("hand_vx", "output", "continuous", "calculated", "m/s", None, "hand velocity x"),
+    _real("hand_vy", "output", "continuous", "calculated", "m/s", None, "hand velocity y"),
+    _real("kinetic_energy", "output", "continuous", "calculated", "J", None, "kinetic energy"),
+    _real(
+        "potential_energy",
+        "output",
+        "continuous",
+        "calculated",
+        "J",
+        None,
+        "potential energy g sum m_i y_i, y from the shoulder (paper eq 8)",
+    ),
+    _real("total_energy", "output", "continuous", "calculated", "J", None, "kinetic + potential"),
+    _real("work", "output", "continuous", "calculated", "J", None, "work of torques and damping"),
+)
+
+PARAMETER_NAMES = tuple(UNITS)  # the ArmParameters fields
+STATE_NAMES = ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3")
+INPUT_NAMES = ("tau1", "tau2", "tau3")
+DERIVED_NAMES = tuple(v.name for v in VARIABLES if v.initial == "calculated")
+_SET_BEFORE_INIT_ONLY = frozenset(v.name for v in VARIABLES if v.causality != "input")
+_NAN = float("nan")
+_NAN_OUTPUTS = (_NAN,) * len(DERIVED_NAMES)
+
+
+def make_outputs(p: ArmParameters):
+    """Plain-float ``outputs(y) -> (hand_x, hand_y [m], hand_vx, hand_vy [m/s], K, P, K + P,
+    W [J])`` for a 7-state y (theta [rad], omega [rad/s], work [J]).
+
+    The same formulas as ``arm3.kinematics`` (which tests/test_fmu_outputs.py checks this
+    against), inlined because fmpy reads every output after every step and the generic
+    float-or-array versions cost ~60 us per state, several right-hand-side evaluations.
+    """
+    s, g = p.sign, p.g
+    L1, L2, L3 = p.lengths
+    z1, z2, z3 = p.coms
+    m1, m2, m3 = p.masses
+    I1, I2, I3 = p.I1, p.I2, p.I3
+
+    def outputs(y):
+        q1, q2, q3, u1, u2, u3 = y[0], y[1], y[2], y[3], y[4], y[5]
+        c1, c2, c3 = cos(q1), cos(q2), cos(q3)
+        s1, s2, s3 = sin(q1), sin(q2), sin(q3)
+        # Mass-point velocities (paper eqs 11-12) and heights (eqs 9-10), segment by segment.
+        a1, b1 = z1 * c1 * u1, z1 * s1 * u1
+        ex, ey = L1 * c1 * u1, L1 * s1 * u1
+        a2, b2 = ex + z2 * c2 * u2, ey + z2 * s2 * u2
+        wx, wy = ex + L2 * c2 * u2, ey + L2 * s2 * u2
+        a3, b3 = wx + z3 * c3 * u3, wy + z3 * s3 * u3
+        ke = 0.5 * (
+            m1 * (a1 * a1 + b1 * b1)
+            + m2 * (a2 * a2 + b2 * b2)
+            + m3 * (a3 * a3 + b3 * b3)
+            + I1 * u1 * u1
+            + I2 * u2 * u2
+            + I3 * u3 * u3
+        )
+        h_elbow = L1 * c1
+        h_wrist = h_elbow + L2 * c2
+        pe = s * g * (m1 * z1 * c1 + m2 * (h_elbow + z2 * c2) + m3 * (h_wrist + z3 * c3))
+        hand_x = L1 * s1 + L2 * s2 + L3 * s3
+        hand_y = s * (h_wrist + L3 * c3)
+        hand_vx = wx + L3 * c3 * u3
+        hand_vy = -s * (wy + L3 * s3 * u3)
+        return (hand_x, hand_y, hand_vx, hand_vy, ke, pe, ke + pe, y[6])
+
+    return outputs
+
+
+class Snapshot(NamedTuple):
+    """Immutable FMU state: every variable's stored value plus the integrator state."""
+
+    values: tuple  # ((name, value), ...) in VARIABLES order
+    initialized: bool
+    t0: float  # [s] start time from setup_experiment
+    state: IntegratorState | None  # y = 6 states + work [J]
+    error: str  # "" or why do_step discards
+
+
+class BadSnapshot(NamedTuple):
+    """Result of deserializing bytes that are not an Arm3 FMU state."""
+
+    reason: str
+
+
+def _hex(v: float) -> str:
+    return float.hex(float(v))
+
+
+def snapshot_to_bytes(s: Snapshot) -> bytes:
+    """Bit-exact JSON encoding of a Snapshot (floats as ``float.hex``)."""
+    st = s.state
+    enc_state = None
+    if st is not None:
+        enc_state = {
+            "t": _hex(st.t),
+            "y": [_hex(v) for v in st.y],
+            "f": None if st.f is None else [_hex(v) for v in st.f],
+            "h": _hex(st.h),
+            "counters": [st.n_steps, st.n_rejected, st.n_rhs],
+        }
+    doc = {
+        "format": STATE_FORMAT,
+        "values": {n: (v if isinstance(v, bool) else _hex(v)) for n, v in s.values},
+        "initialized": s.initialized,
+        "t0": _hex(s.t0),
+        "state": enc_state,
+        "error": s.error,
+    }
+    return json.dumps(doc, separators=(",", ":")).encode("utf-8")
+
+
+def snapshot_from_bytes(data: bytes) -> Snapshot:
+    """Inverse of ``snapshot_to_bytes``; raises ValueError on anything else."""
+    doc = json.loads(bytes(data).decode("utf-8"))
+    if not isinstance(doc, dict) or doc.get("format") != STATE_FORMAT:
+        raise ValueError(f"not an {STATE_FORMAT} document")
+    names = [v.name for v in VARIABLES]
+    if list(doc["values"]) != names:
+        raise ValueError("the variable list differs from this FMU's")
+    values = tuple(
+        (
+            v.name,
+            bool(doc["values"][v.name])
+            if v.type == "Boolean"
+            else float.fromhex(doc["values"][v.name]),
+        )
+        for v in VARIABLES
+    )
+    st = doc["state"]
+    state = None
+    if st is not None:
+        n_steps, n_rej, n_rhs = (int(c) for c in st["counters"])
+        state = IntegratorState(
+            float.fromhex(st["t"]),
+            tuple(float.fromhex(v) for v in st["y"]),
+            None if st["f"] is None else tuple(float.fromhex(v) for v in st["f"]),
+            float.fromhex(st["h"]),
+            n_steps,
+            n_rej,
+            n_rhs,
+        )
+    return Snapshot(
+        values, bool(doc["initialized"]), float.fromhex(doc["t0"]), state, str(doc["error"])
+    )
+
+
+class Arm3(Fmi2Slave):
+    """Three-segment planar arm pendulum (Al-Zu'be et al.), FMI 2.0 co-simulation."""
+
+    author = "arm-pendulum project"
+    description = (
+        "Three-segment planar arm pendulum of Al-Zu'be et al. (corrected equations), "
+        "adaptive Dormand-Prince 5(4) inside each communication step; SI units"
+    )
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-3)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._values = {v.name: v.start for v in VARIABLES}
+        self._initialized = False
+        self._t0 = 0.0
+        self._state: IntegratorState | None = None
+        self._error = ""
+        self._model_key = None
+        self._p: ArmParameters | None = None
+        self._rhs = None
+        self._tol: Tolerances | None = None
+        self._derived_for = None
+        self._derived: tuple = _NAN_OUTPUTS
+        self._outputs = None
+        for v in VARIABLES:
+            self.register_variable(self._make_variable(v))
+        # value reference -> getter/setter, per FMI type, for the fast and safe accessors below
+        self._get = {"Real": {}, "Boolean": {}}
+        self._put = {"Real": {}, "Boolean": {}}
+        for vr, v in enumerate(VARIABLES):
+            self._get[v.type][vr] = self.vars[vr].getter
+            if self.vars[vr].setter is not None:
+                self._put[v.type][vr] = self.vars[vr].setter
+
+    # -- accessors: pythonfmu's raise TypeError (= fmi2Fatal) on a wrong reference -----------
+
+    def _read(self, kind: str, vrs, fallback):
+        getters = self._get[kind]
+        try:
+            return [getters[vr]() for vr in vrs]
+        except Exception as exc:
+            bad = [vr for vr in vrs if vr not in getters]
+            self.log(
+                f"get{kind}: no {kind} variable for value references {bad} ({exc!r})",
+                Fmi2Status.error,
+            )
+            return [getters[vr]() if vr in getters else fallback for vr in vrs]
+
+    def _write(self, kind: str, vrs, values) -> None:
+        setters = self._put[kind]
+        for vr, value in zip(vrs, values):
+            setter = setters.get(vr)
+            if setter is None:
+                self.log(
+                    f"set{kind}: value reference {vr} is not a settable {kind} variable",
+                    Fmi2Status.error,
+                )
+            else:
+                setter(value)
+
+    def get_real(self, vrs):
+        return self._read("Real", vrs, _NAN)
+
+    def get_boolean(self, vrs):
+        return self._read("Boolean", vrs, False)
+
+    def set_real(self, vrs, values):
+        self._write("Real", vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._write("Boolean", vrs, values)
+
+    def get_integer(self, vrs):
+        self.log(f"getInteger: this FMU has no Integer variables {list(vrs)}", Fmi2Status.error)
+        return [0] * len(vrs)
+
+    def get_string(self, vrs):
+        self.log(f"getString: this FMU has no String variables {list(vrs)}", Fmi2Status.error)
+        return [""] * len(vrs)
+
+    def set_integer(self, vrs, values):
+        self.log(f"setInteger: this FMU has no Integer variables {list(vrs)}", Fmi2Status.error)
+
+    def set_string(self, vrs, values):
+        self.log(f"setString: this FMU has no String variables {list(vrs)}", Fmi2Status.error)
+
+    # -- variable plumbing ---------------------------------------------------------------
+
+    def _make_variable(self, v: Var):
+        kind = Real if v.type == "Real" else Boolean
+        name = v.name
+        if name in STATE_NAMES:
+            i = STATE_NAMES.index(name)
+
+            def getter():
+                st = self._state
+                return self._values[name] if st is None else st.y[i]
+        elif name in DERIVED_NAMES:
+            i = DERIVED_NAMES.index(name)
+
+            def getter():
+                return self._derived_values()[i]
+        else:
+
+            def getter():
+                return self._values[name]
+
+        setter = None if name in DERIVED_NAMES else (lambda value: self._set(name, value))
+        return kind(
+            name,
+            start=v.start,
+            causality=getattr(Fmi2Causality, v.causality),
+            variability=getattr(Fmi2Variability, v.variability),
+            initial=None if v.initial is None else getattr(Fmi2Initial, v.initial),
+            description=v.description,
+            getter=getter,
+            setter=setter,
+        )
+
+    def _set(self, name: str, value) -> None:
+        try:
+            if self._initialized and name in _SET_BEFORE_INIT_ONLY:
+                self.log(
+                    f"{name} can only be set before exitInitializationMode; ignored {value!r}",
+                    Fmi2Status.error,
+                )
+                return
+            self._values[name] = bool(value) if name == "hanging" else float(value)
+        except Exception as exc:  # an exception here would be fmi2Fatal
+            self.log(f"setting {name} failed: {exc!r}", Fmi2Status.error)
+
+    def _derived_values(self) -> tuple:
+        st = self._state
+        if st is not None and st is self._derived_for:
+            return self._derived
+        if st is None or self._outputs is None:
+            return _NAN_OUTPUTS
+        try:
+            out = self._outputs(st.y)
+        except Exception as exc:  # e.g. overflow on an absurd state; never fatal
+            self.log(f"computing outputs failed: {exc!r}", Fmi2Status.warning)
+            out = _NAN_OUTPUTS
+        self._derived_for, self._derived = st, out
+        return out
+
+    # -- model construction ----------------------------------------------------------------
+
+    def _build_model(self) -> str:
+        """Validate the parameters into ArmParameters and Tolerances; return "" or the error."""
+        vals = self._values
+        key = tuple(vals[n] for n in (*PARAMETER_NAMES, "hanging", "rtol", "atol"))
+        if key == self._model_key:
+            return ""
+        try:
+            p = ArmParameters(
+                **{n: vals[n] for n in PARAMETER_NAMES},
+                convention="hanging" if vals["hanging"] else "upright",
+            )
+            tol = Tolerances(rtol=vals["rtol"], atol=vals["atol"])
+        except ValueError as exc:
+            self._model_key, self._p, self._rhs, self._tol = None, None, None, None
+            self._outputs = None
+            return f"invalid parameter: {exc}"
+        self._model_key, self._p, self._tol = key, p, tol
+        self._rhs = make_rhs(p, with_work=True)
+        self._outputs = make_outputs(p)
+        return ""
+
+    # -- FMI callbacks ---------------------------------------------------------------------
+
+    def setup_experiment(self, start_time: float, stop_time=None, tolerance=None):
+        try:
+            self._t0 = float(start_time)
+        except Exception as exc:
+            self.log(f"setup_experiment failed: {exc!r}", Fmi2Status.error)
+
+    def exit_initialization_mode(self):
+        try:
+            self._initialized = True
+            error = self._build_model()
+            if not error:
+                y0 = tuple(self._values[n] for n in STATE_NAMES)
+                for n, v in zip(STATE_NAMES, y0):
+                    if not math.isfinite(v):
+                        error = f"invalid start value: {n} must be finite, got {v!r}"
+                        break
+            if not math.isfinite(self._t0):
+                error = f"invalid start time {self._t0!r} s"
+            self._error = error
+            if error:
+                self._state = None
+                self.log(f"{error}; every doStep will be discarded", Fmi2Status.error)
+                return
+            self._state = IntegratorState(self._t0, y0 + (0.0,))
+        except Exception as exc:
+            self._error = f"initialization failed: {exc!r}"
+            self._state = None
+            self.log(self._error, Fmi2Status.error)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        try:
+            return self._do_step(current_time, step_size)
+        except Exception as exc:  # a bug must not become fmi2Fatal
+            self.log(f"doStep failed: {exc!r}", Fmi2Status.error)
+            return False
+
+    def _do_step(self, current_time: float, step_size: float) -> bool:
+        if self._error:
+            self.log(f"doStep discarded: {self._error}", Fmi2Status.error)
+            return False
+        st = self._state
+        if st is None:
+            self.log("doStep before exitInitializationMode", Fmi2Status.error)
+            return False
+        if not (math.isfinite(step_size) and step_size >= 0.0):
+            self.log(
+                f"communicationStepSize must be finite and >= 0 s, got {step_size!r}",
+                Fmi2Status.error,
+            )
+            return False
+        # One ulp of disagreement is normal (the master sums steps its own way).
+        if not abs(current_time - st.t) <= 1e-12 * max(1.0, abs(st.t)):
+            self.log(
+                f"currentCommunicationPoint {current_time!r} s differs from the FMU time "
+                f"{st.t!r} s (use setFMUstate to go back in time)",
+                Fmi2Status.error,
+            )
+            return False
+        vals = self._values
+        tau = (vals["tau1"], vals["tau2"], vals["tau3"])
+        for n, v in zip(INPUT_NAMES, tau):
+            if not math.isfinite(v):
+                self.log(f"input {n} must be finite, got {v!r} N.m", Fmi2Status.error)
+                return False
+        t_end = current_time + step_size
+        if t_end <= st.t:
+            return True  # a zero step (or one ulp behind): nothing to integrate
+        try:
+            self._state = advance(self._rhs, st, t_end, tau, self._tol)
+        except IntegrationError as exc:
+            # The state stays at the step start, which is what fmi2LastSuccessfulTime reports.
+            self.log(
+                f"integration from t={st.t!r} s to {t_end!r} s failed: {exc}", Fmi2Status.error
+            )
+            return False
+        return True
+
+    # -- FMU state ---------------------------------------------------------------------------
+
+    def _get_fmu_state(self):
+        return Snapshot(
+            tuple(self._values.items()), self._initialized, self._t0, self._state, self._error
+        )
+
+    def _set_fmu_state(self, state):
+        try:
+            if isinstance(state, BadSnapshot):
+                self.log(f"setFMUstate ignored: {state.reason}", Fmi2Status.error)
+                return
+            self._values = dict(state.values)
+            self._initialized, self._t0 = state.initialized, state.t0
+            self._state, self._error = state.state, state.error
+            if state.initialized and not state.error:
+                # Same parameters give the same rhs, so restored runs are bit-identical.
+                self._error = self._build_model()
+        except Exception as exc:
+            self.log(f"setFMUstate failed: {exc!r}", Fmi2Status.error)
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        if isinstance(state, BadSnapshot):
+            return b""
+        return snapshot_to_bytes(state)
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes):
+        try:
+            return snapshot_from_bytes(data)
+        except Exception as exc:  # a static method cannot log; setFMUstate reports it
+            return BadSnapshot(f"the bytes are not a serialized Arm3 FMU state ({exc!r})")
