@@ -56,7 +56,8 @@ def batch_coefficients(params: list[ArmParameters], model: str = "corrected") ->
 
 
 def batch_rhs(t: float, Y: np.ndarray, tau, k: Coefficients) -> np.ndarray:
-    """dY/dt, shape (6, N), for states Y (6, N) and torques tau broadcastable to (3, N) [N m].
+    """dY/dt, shape (6, N), for states Y (6, N) and torques tau [N m]: a scalar, one
+    (shoulder, elbow, wrist) triple of shape (3,) or (3, 1) for all members, or (3, N).
 
     The same algebra as ``dynamics.forces`` and ``dynamics.solve_sym3``, arranged to keep
     numpy temporaries few. Works for complex Y too (complex-step differentiation).
@@ -74,7 +75,7 @@ def batch_rhs(t: float, Y: np.ndarray, tau, k: Coefficients) -> np.ndarray:
     w1 = u1 * u1
     w2 = u2 * u2
     w3 = u3 * u3
-    tau = np.broadcast_to(tau, (3,) + np.shape(q1)) if np.ndim(tau) else (tau,) * 3
+    tau = _joint_torques(tau)
     T1 = tau[0] - k.c1 * u1
     T2 = tau[1] - k.c2 * (u2 - u1)
     T3 = tau[2] - k.c3 * (u3 - u2)
@@ -113,6 +114,20 @@ class BatchResult:
 
 def _torque(tau, t):
     return tau(t) if callable(tau) else tau
+
+
+def _joint_torques(tau):
+    """Torques as three rows that broadcast against (N,) member arrays.
+
+    A 1-D tau of length 3 means one (shoulder, elbow, wrist) triple for every member;
+    plain numpy broadcasting would instead align it with the member axis.
+    """
+    if np.ndim(tau) == 0:
+        return (tau, tau, tau)
+    tau = np.asarray(tau)
+    if tau.shape[0] != 3 or tau.ndim > 2:
+        raise ValueError(f"tau must have shape (3,), (3, 1) or (3, N) [N m], got {tau.shape}")
+    return tau[:, None] if tau.ndim == 1 else tau
 
 
 def rk4(

@@ -161,10 +161,15 @@ def advance(
 
     The last step is shortened to land on ``t_end``, but the step size carried in the
     returned state is the controller's proposal, so short communication steps do not
-    throttle later ones. Raises ``IntegrationError`` (carrying the last good state) if a
-    step falls below the minimum step size, ``max_steps`` is exceeded, or the state
-    becomes non-finite.
+    throttle later ones. Raises ``IntegrationError`` (carrying the last good state) if
+    ``t_end`` is non-finite or before ``state.t``, a step falls below the minimum step
+    size, ``max_steps`` is exceeded, or the derivative (e.g. from a NaN input) is non-finite.
     """
+    if not (math.isfinite(t_end) and t_end >= state.t):
+        # A NaN t_end would otherwise never be reached and spin until max_steps.
+        raise IntegrationError(
+            f"t_end must be finite and >= the state's t={state.t!r} s, got {t_end!r}", state
+        )
     t, y, h = state.t, state.y, state.h
     n_steps, n_rej, n_rhs = state.n_steps, state.n_rejected, state.n_rhs
     rtol, atol = tol.rtol, tol.atol
@@ -172,7 +177,11 @@ def advance(
     f = rhs(t, y, u)
     n_rhs += 1
     if not all(math.isfinite(v) for v in f):
-        raise IntegrationError(f"non-finite derivative at t={t!r} s", state)
+        raise IntegrationError(
+            f"non-finite derivative at t={t!r} s for the input u={u!r} "
+            "(a NaN or infinite torque or state)",
+            state,
+        )
     if t_end == t:
         return IntegratorState(t, y, f, h, n_steps, n_rej, n_rhs)
     if h <= 0.0:
