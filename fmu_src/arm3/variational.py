@@ -1,0 +1,219 @@
+"""Variational equations: the state-transition matrix Phi(T) = dy(T)/dy(0) and the FTLE.
+
+For dy/dt = f(t, y, tau) the 6x6 matrix Phi obeys dPhi/dt = J(t, y) Phi, Phi(t0) = I, with
+J = df/dy the exact Jacobian. J comes from complex-step differentiation of
+``arm3.batch.batch_rhs`` (Im f(y + i h e_j) / h with h = 1e-30): no subtraction, so it is
+exact to rounding, and it needs no second hand-derived copy of the equations.
+
+Shapes: N members at once; states (6, N) [rad, rad/s]; Phi (6, 6, N) in the plain
+Euclidean norm of (theta [rad], omega [rad/s]) (mixed units, as the issue specifies).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import integrators as _t
+from .batch import TorqueFn, batch_rhs
+from .dynamics import Coefficients
+
+_H_CS = 1e-30  # complex step; any h << sqrt(eps) works, since no difference is taken
+
+
+def _tile_coefficients(k: Coefficients, reps: int) -> Coefficients:
+    # Member n's coefficients must follow its 6 complex-perturbed copies (column j*N + n).
+    return Coefficients(
+        **{
+            name: np.tile(v, reps) if np.ndim(v) else v
+            for name in Coefficients.__slots__
+            for v in (getattr(k, name),)
+        }
+    )
+
+
+def jacobian(
+    t: float, Y: np.ndarray, tau, k: Coefficients, *, tiled: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """f(t, Y) (6, N) and its exact Jacobian J[i, j, n] = df_i/dy_j (6, 6, N) at states Y (6, N).
+
+    ``tau`` [N m] is broadcastable to (3, N); ``k`` has scalar or (N,) fields (with
+    ``tiled``, already repeated 6 times by ``_tile_coefficients``, to save that cost in
+    integration loops). Units of J: rows theta' [rad/s], omega' [rad/s^2] per column unit.
+    """
+    Y = np.asarray(Y, dtype=float)
+    n = Y.shape[1]
+    Yc = (Y[:, None, :] + 1j * _H_CS * np.eye(6)[:, :, None]).reshape(6, 6 * n)
+    if np.ndim(tau):
+        tau = np.tile(np.broadcast_to(tau, (3, n)), (1, 6))
+    kc = k if tiled else _tile_coefficients(k, 6)
+    f = batch_rhs(t, Yc, tau, kc).reshape(6, 6, n)
+    # Every column holds f(Y) in its real part; column 0's is as good as any.
+    return f[:, 0, :].real.copy(), f.imag / _H_CS
+
+
+def _aug_rhs(t, Z, tau, kc, n):
+    # Z packs the state (6, N) over Phi (36, N), so one integrator step moves both.
+    f, J = jacobian(t, Z[:6], tau, kc, tiled=True)
+    Phi = Z[6:].reshape(6, 6, n)
+    JPhi = np.matmul(J.transpose(2, 0, 1), Phi.transpose(2, 0, 1))  # (N, 6, 6), batched
+    out = np.empty_like(Z)
+    out[:6] = f
+    out[6:] = JPhi.transpose(1, 2, 0).reshape(36, n)
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class StmResult:
+    """States and state-transition matrices at the output times.
+
+    t : (n_out,) [s]; y : (n_out, 6, N) [rad, rad/s]; phi : (n_out, 6, 6, N), phi[i] =
+    dy(t[i])/dy(t[0]); n_steps : int accepted steps; n_rejected : int.
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    phi: np.ndarray
+    n_steps: int
+    n_rejected: int = 0
+
+
+def _torque(tau, t):
+    return tau(t) if callable(tau) else tau
+
+
+def _prepare(y0, t_out):
+    t_out = np.asarray(t_out, dtype=float)
+    if t_out.ndim != 1 or len(t_out) < 1 or np.any(np.diff(t_out) <= 0):
+        raise ValueError("t_out must be a strictly increasing 1-D array of times [s]")
+    Y = np.array(y0, dtype=float)
+    if Y.ndim != 2 or Y.shape[0] != 6:
+        raise ValueError(f"y0 must have shape (6, N), got {Y.shape}")
+    n = Y.shape[1]
+    Z = np.concatenate([Y, np.broadcast_to(np.eye(6)[:, :, None], (6, 6, n)).reshape(36, n)])
+    return t_out, Z, n
+
+
+def _unpack(t_out, out, n, n_steps, n_rej):
+    return StmResult(t_out, out[:, :6], out[:, 6:].reshape(len(t_out), 6, 6, n), n_steps, n_rej)
+
+
+def stm_rk4(
+    k: Coefficients,
+    y0: np.ndarray,
+    t_out: np.ndarray,
+    *,
+    dt: float,
+    tau: TorqueFn | np.ndarray | float = 0.0,
+) -> StmResult:
+    """Phi by classic RK4 on the augmented system, with the step rule of ``arm3.batch.rk4``.
+
+    Because RK methods commute with linearisation, this Phi is exactly the Jacobian of
+    the ``arm3.batch.rk4`` map with the same ``dt``: the grid members' linear response.
+    y0 : (6, N) [rad, rad/s]; t_out : (n_out,) [s]; dt : max step [s]; tau [N m].
+    """
+    if not dt > 0 or not np.isfinite(dt):
+        raise ValueError(f"dt must be finite and > 0 s, got {dt!r}")
+    t_out, Z, n = _prepare(y0, t_out)
+    k = _tile_coefficients(k, 6)
+    out = np.empty((len(t_out),) + Z.shape)
+    out[0] = Z
+    steps = 0
+    for i in range(1, len(t_out)):
+        t0, t1 = t_out[i - 1], t_out[i]
+        m = max(1, int(np.ceil((t1 - t0) / dt * (1 - 1e-12))))
+        h = (t1 - t0) / m
+        for j in range(m):
+            t = t0 + j * h
+            k1 = _aug_rhs(t, Z, _torque(tau, t), k, n)
+            k2 = _aug_rhs(t + h / 2, Z + (h / 2) * k1, _torque(tau, t + h / 2), k, n)
+            k3 = _aug_rhs(t + h / 2, Z + (h / 2) * k2, _torque(tau, t + h / 2), k, n)
+            k4 = _aug_rhs(t + h, Z + h * k3, _torque(tau, t + h), k, n)
+            Z = Z + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        steps += m
+        out[i] = Z
+    return _unpack(t_out, out, n, steps, 0)
+
+
+def stm_dopri5(
+    k: Coefficients,
+    y0: np.ndarray,
+    t_out: np.ndarray,
+    *,
+    rtol: float = 1e-11,
+    atol: float = 1e-11,
+    tau: TorqueFn | np.ndarray | float = 0.0,
+    h0: float = 1e-4,
+    max_steps: int = 1_000_000,
+) -> StmResult:
+    """Phi by adaptive Dormand-Prince 5(4), one step size shared by all members.
+
+    The error norm covers the state and Phi together (RMS per member, worst member
+    decides), so Phi's entries, which grow like exp(FTLE t), are held to ``rtol``.
+    Shapes and units as in ``stm_rk4``. Raises RuntimeError when the step underflows.
+    """
+    t_out, Z, n = _prepare(y0, t_out)
+    k = _tile_coefficients(k, 6)
+    out = np.empty((len(t_out),) + Z.shape)
+    out[0] = Z
+    t, h = float(t_out[0]), float(h0)
+    n_acc = n_rej = 0
+
+    def f(s, z):
+        return _aug_rhs(s, z, _torque(tau, s), k, n)
+
+    for i in range(1, len(t_out)):
+        t_end = float(t_out[i])
+        while t < t_end:
+            last = h >= (t_end - t) * (1 - 1e-12)
+            s = t_end - t if last else h
+            k1 = f(t, Z)
+            k2 = f(t + _t.C2 * s, Z + s * (_t.A21 * k1))
+            k3 = f(t + _t.C3 * s, Z + s * (_t.A31 * k1 + _t.A32 * k2))
+            k4 = f(t + _t.C4 * s, Z + s * (_t.A41 * k1 + _t.A42 * k2 + _t.A43 * k3))
+            k5 = f(
+                t + _t.C5 * s,
+                Z + s * (_t.A51 * k1 + _t.A52 * k2 + _t.A53 * k3 + _t.A54 * k4),
+            )
+            k6 = f(
+                t + s,
+                Z + s * (_t.A61 * k1 + _t.A62 * k2 + _t.A63 * k3 + _t.A64 * k4 + _t.A65 * k5),
+            )
+            Z1 = Z + s * (_t.B1 * k1 + _t.B3 * k3 + _t.B4 * k4 + _t.B5 * k5 + _t.B6 * k6)
+            k7 = f(t + s, Z1)
+            err = s * (_t.E1 * k1 + _t.E3 * k3 + _t.E4 * k4 + _t.E5 * k5 + _t.E6 * k6 + _t.E7 * k7)
+            sc = atol + rtol * np.maximum(np.abs(Z), np.abs(Z1))
+            en = float(np.max(np.sqrt(np.mean((err / sc) ** 2, axis=0))))
+            if not np.isfinite(en):
+                en = 1e10
+            if en <= 1.0:
+                t = t_end if last else t + s
+                Z = Z1
+                n_acc += 1
+                fac = 5.0 if en == 0 else min(5.0, max(0.2, 0.9 * en**-0.2))
+                h = max(h, s * fac) if last else s * fac
+            else:
+                n_rej += 1
+                h = s * max(0.2, 0.9 * en**-0.2)
+            if h < 1e-14 * max(1.0, abs(t)) or n_acc + n_rej > max_steps:
+                raise RuntimeError(f"stm_dopri5 failed at t={t!r} s (h={h!r} s)")
+        out[i] = Z
+    return _unpack(t_out, out, n, n_acc, n_rej)
+
+
+def sigma_max(phi: np.ndarray) -> np.ndarray:
+    """Largest singular value of each 6x6 matrix; phi (..., 6, 6, N) -> (..., N) [-]."""
+    m = np.moveaxis(np.asarray(phi), -1, -3)  # (..., N, 6, 6) for numpy's batched SVD
+    return np.linalg.svd(m, compute_uv=False)[..., 0]
+
+
+def ftle(phi: np.ndarray, T) -> np.ndarray:
+    """Finite-time Lyapunov exponent ln(sigma_max(Phi(T))) / T [1/s].
+
+    phi : (..., 6, 6, N); T : horizon(s) [s] > 0, broadcastable to (..., N).
+    """
+    T = np.asarray(T, dtype=float)
+    if np.any(T <= 0):
+        raise ValueError(f"T must be > 0 s, got {T!r}")
+    return np.log(sigma_max(phi)) / T
