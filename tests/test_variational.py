@@ -1,14 +1,13 @@
 """Variational equations: Jacobian, state-transition matrix Phi and FTLE against independent
 references (finite differences, scipy DOP853, the matrix exponential of the linearisation)."""
 
+import arm3
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
-from scipy.linalg import expm
-
-import arm3
 from arm3 import batch
 from arm3 import variational as v
+from scipy.integrate import solve_ivp
+from scipy.linalg import expm
 
 Y_I2 = np.array([0.0, 0.0, 0.0, 1.0, 1.0, 1.0])
 
