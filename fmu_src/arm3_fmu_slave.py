@@ -136,6 +136,16 @@ DERIVED_NAMES = tuple(v.name for v in VARIABLES if v.initial == "calculated")
 _SET_BEFORE_INIT_ONLY = frozenset(v.name for v in VARIABLES if v.causality != "input")
 _NAN = float("nan")
 _NAN_OUTPUTS = (_NAN,) * len(DERIVED_NAMES)
+# value reference -> (0, name in the stored values | 1, index in y | 2, index in the outputs)
+_REAL_SOURCE = {
+    vr: (1, STATE_NAMES.index(v.name))
+    if v.name in STATE_NAMES
+    else (2, DERIVED_NAMES.index(v.name))
+    if v.name in DERIVED_NAMES
+    else (0, v.name)
+    for vr, v in enumerate(VARIABLES)
+    if v.type == "Real"
+}
 
 
 def make_outputs(p: ArmParameters):
@@ -321,6 +331,18 @@ class Arm3(Fmi2Slave):
                 setter(value)
 
     def get_real(self, vrs):
+        st = self._state
+        if st is not None:
+            # Fast path (fmpy reads every output after every step): no getter calls.
+            try:
+                vals, y, d = self._values, st.y, self._derived_values()
+                out = []
+                for vr in vrs:
+                    src, key = _REAL_SOURCE[vr]
+                    out.append(vals[key] if src == 0 else y[key] if src == 1 else d[key])
+                return out
+            except Exception:
+                pass  # a bad value reference: the slow path below logs it
         return self._read("Real", vrs, _NAN)
 
     def get_boolean(self, vrs):

@@ -1,0 +1,202 @@
+"""Benchmark of Arm3.fmu under fmpy against a direct scipy solve (issue 3).
+
+    .venv/bin/python tests/bench/bench_fmu.py [--fmu data/fmu/Arm3.fmu] [--repeats 7]
+
+Table I case 2 (theta = 0, omega = 1 rad/s, 0..1 s, upright), output every 1e-3 s:
+  A. fmpy.simulate_fmu(Arm3.fmu) at the FMU's default tolerances;
+  B. scipy solve_ivp(DOP853, rtol=atol=1e-10) over a plain numpy right-hand side (what a
+     user would write instead), t_eval on the same grid.
+Both are compared with a tight reference (DOP853 at 1e-13 on the library's equations).
+Then the FMU's time is split: unzip, instantiate, the raw FMU2Slave doStep loop (with and
+without reading outputs), the library's own integrator on the same grid, and its RHS.
+Prints medians over --repeats runs (a noisy 2-core machine: read ratios, not absolutes).
+If --fmu does not exist, the FMU is built into a temporary directory first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+import arm3  # noqa: E402
+
+STATES = ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3")
+
+
+def numpy_rhs(p: arm3.ArmParameters):
+    """What a user would write: M(q) and F(q, u) as numpy arrays, np.linalg.solve."""
+    k = arm3.coefficients(p)
+    J = np.array([k.J1, k.J2, k.J3])
+    b12, b13, b23 = k.b12, k.b13, k.b23
+    G = np.array([k.G1, k.G2, k.G3])
+
+    def f(t, y):
+        q, u = y[:3], y[3:]
+        d12, d13, d23 = q[0] - q[1], q[0] - q[2], q[1] - q[2]
+        M = np.array(
+            [
+                [J[0], b12 * np.cos(d12), b13 * np.cos(d13)],
+                [b12 * np.cos(d12), J[1], b23 * np.cos(d23)],
+                [b13 * np.cos(d13), b23 * np.cos(d23), J[2]],
+            ]
+        )
+        w = u * u
+        F = G * np.sin(q) + np.array(
+            [
+                -b12 * np.sin(d12) * w[1] - b13 * np.sin(d13) * w[2],
+                b12 * np.sin(d12) * w[0] - b23 * np.sin(d23) * w[2],
+                b13 * np.sin(d13) * w[0] + b23 * np.sin(d23) * w[1],
+            ]
+        )
+        return np.concatenate([u, np.linalg.solve(M, F)])
+
+    return f
+
+
+def median_time(fn, repeats: int) -> tuple[float, object]:
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fmu", type=Path, default=ROOT / "data" / "fmu" / "Arm3.fmu")
+    ap.add_argument("--repeats", type=int, default=7)
+    args = ap.parse_args(argv)
+    fmu = args.fmu
+    if not fmu.exists():
+        from study.build_fmu import build_fmu
+
+        fmu = build_fmu(Path(tempfile.mkdtemp()) / "Arm3.fmu")
+        print(f"built {fmu}")
+
+    from fmpy import extract, read_model_description, simulate_fmu
+    from fmpy.fmi2 import FMU2Slave
+
+    p = arm3.ArmParameters()
+    y0 = [0.0, 0.0, 0.0, 1.0, 1.0, 1.0]
+    h, tf = 1e-3, 1.0
+    n = round(tf / h)
+    grid = np.linspace(0.0, tf, n + 1)
+    rhs = arm3.make_rhs(p)
+    ref = solve_ivp(
+        lambda t, y: rhs(t, y, (0.0, 0.0, 0.0)),
+        (0.0, tf),
+        y0,
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-13,
+        t_eval=grid,
+    ).y.T
+
+    def err(y):
+        return float(np.max(np.abs(np.asarray(y) - ref)))
+
+    r = args.repeats
+    t_fmu, res = median_time(lambda: simulate_fmu(str(fmu), output_interval=h), r)
+    y_fmu = np.column_stack([res[s] for s in STATES])
+    f_np = numpy_rhs(p)
+    t_sci, sol = median_time(
+        lambda: solve_ivp(
+            f_np, (0.0, tf), y0, method="DOP853", rtol=1e-10, atol=1e-10, t_eval=grid
+        ),
+        r,
+    )
+    print("Table I case 2, 0..1 s, output_interval 1e-3 s (medians of %d runs)" % r)
+    print(
+        f"  simulate_fmu(Arm3.fmu), default tol : {t_fmu * 1e3:8.1f} ms   "
+        f"max error {err(y_fmu):.2e}   {t_fmu / n * 1e6:6.1f} us/doStep"
+    )
+    print(
+        f"  solve_ivp DOP853 1e-10, numpy RHS   : {t_sci * 1e3:8.1f} ms   "
+        f"max error {err(sol.y.T):.2e}   ({sol.nfev} RHS calls)"
+    )
+    print(f"  ratio FMU / scipy                   : {t_fmu / t_sci:8.2f}   (target <= 1.0)")
+
+    # Where the FMU's time goes.
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    out_vrs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    t_unzip, unzipdir = median_time(lambda: extract(str(fmu), unzipdir=tempfile.mkdtemp()), r)
+    t_pre, _ = median_time(lambda: simulate_fmu(unzipdir, output_interval=h), r)
+
+    def raw(read_outputs: bool):
+        def run():
+            s = FMU2Slave(
+                guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="Arm3", instanceName="bench"
+            )
+            s.instantiate()
+            s.setupExperiment(startTime=0.0)
+            s.enterInitializationMode()
+            s.exitInitializationMode()
+            for k in range(n):
+                s.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+                if read_outputs:
+                    s.getReal(out_vrs)
+            s.terminate()
+            s.freeInstance()
+
+        return run
+
+    def instantiate_only():
+        s = FMU2Slave(
+            guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="Arm3", instanceName="bench"
+        )
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        s.terminate()
+        s.freeInstance()
+
+    t_inst, _ = median_time(instantiate_only, r)
+    t_raw_out, _ = median_time(raw(True), r)
+    t_raw, _ = median_time(raw(False), r)
+    tol = arm3.Tolerances()
+    t_lib, traj = median_time(lambda: arm3.simulate(p, y0, list(grid), tol=tol), r)
+    rhs_w = arm3.make_rhs(p, with_work=True)
+    yy, tau = (0.1, 0.2, 0.3, 1.0, 2.0, 3.0, 0.0), (0.0, 0.0, 0.0)
+    m = 20000
+    t0 = time.perf_counter()
+    for _ in range(m):
+        rhs_w(0.0, yy, tau)
+    t_rhs = (time.perf_counter() - t0) / m
+    print("where the FMU's time goes (medians):")
+    print(f"  unzip (fmpy.extract)                : {t_unzip * 1e3:8.1f} ms")
+    print(f"  simulate_fmu with unzipdir given    : {t_pre * 1e3:8.1f} ms")
+    print(f"  load + instantiate + init + free    : {t_inst * 1e3:8.1f} ms")
+    print(f"  raw FMU2Slave doStep loop + getReal : {t_raw_out * 1e3:8.1f} ms")
+    print(f"  raw FMU2Slave doStep loop only      : {t_raw * 1e3:8.1f} ms")
+    print(
+        f"  arm3.simulate, same grid and tol    : {t_lib * 1e3:8.1f} ms   "
+        f"({traj.n_steps} steps, {traj.n_rejected} rejected, {traj.n_rhs} RHS calls)"
+    )
+    print(
+        f"  of which RHS ({traj.n_rhs} x {t_rhs * 1e6:.1f} us)     : "
+        f"{traj.n_rhs * t_rhs * 1e3:8.1f} ms"
+    )
+    print(f"  fmpy simulate_fmu loop overhead     : {(t_pre - t_raw_out) / n * 1e6:8.1f} us/step")
+    print(f"  FMI call overhead (doStep)          : {(t_raw - t_lib) / n * 1e6:8.1f} us/step")
+    print(
+        f"  getReal of {len(out_vrs)} outputs             : "
+        f"{(t_raw_out - t_raw) / n * 1e6:8.1f} us/step"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,259 @@
+"""Arm3.fmu build: validator, units, model structure, reproducible bytes, self-containment.
+
+Defines the session fixture ``arm3_fmu`` (the FMU built once per test session and worker
+into a temporary directory) that the other tests/test_fmu_*.py files import.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import sysconfig
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import arm3
+import pytest
+
+from study.build_fmu import build_fmu
+from study.fmu_xml import BASE_UNITS, ModelDescriptionError, finish_model_description
+
+pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "fmu_src"))  # for the slave's variable table
+
+
+@pytest.fixture(scope="session")
+def arm3_fmu(tmp_path_factory) -> Path:
+    """Arm3.fmu built from the working tree once per session (per xdist worker)."""
+    return build_fmu(tmp_path_factory.mktemp("fmu") / "Arm3.fmu")
+
+
+def model_description(fmu: Path) -> ET.Element:
+    with zipfile.ZipFile(fmu) as z:
+        return ET.fromstring(z.read("modelDescription.xml"))
+
+
+def fmpy_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [str(Path(sys.executable).parent / "fmpy"), *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+def test_fmpy_validate_reports_no_problems(arm3_fmu):
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(arm3_fmu)) == []
+    cli = fmpy_cli("validate", str(arm3_fmu))
+    assert cli.returncode == 0, cli.stdout + cli.stderr
+    assert "No problems found" in cli.stdout
+
+
+def test_stock_pythonfmu_output_fails_validation(tmp_path):
+    # The post-processing is what makes the FMU valid, not a lenient validator.
+    from fmpy.validation import validate_fmu
+    from pythonfmu.builder import FmuBuilder
+
+    src = ROOT / "fmu_src"
+    raw = FmuBuilder.build_FMU(
+        src / "arm3_fmu.py",
+        dest=tmp_path / "Raw.fmu",
+        project_files=[src / "arm3", src / "arm3_fmu_slave.py"],
+    )
+    assert validate_fmu(str(raw)) != []
+
+
+def test_every_variable_has_its_unit(arm3_fmu):
+    import arm3_fmu_slave as slave
+    from fmpy import read_model_description
+    from fmpy.util import fmu_info
+
+    md = read_model_description(str(arm3_fmu))
+    by_name = {v.name: v for v in md.modelVariables}
+    expected = [v.name for v in slave.VARIABLES]
+    assert list(by_name) == expected  # registration order = value references
+    for v in slave.VARIABLES:
+        mv = by_name[v.name]
+        assert mv.valueReference == expected.index(v.name)
+        if v.type == "Real":
+            assert mv.unit == v.unit, v.name
+            assert f"[{v.unit}]" in mv.description, v.name
+        else:
+            assert mv.type == "Boolean"
+    defined = {u.name for u in md.unitDefinitions}
+    assert {v.unit for v in slave.VARIABLES if v.unit} <= defined <= set(BASE_UNITS)
+    for name, unit in arm3.UNITS.items():
+        assert by_name[name].unit == unit
+
+    everything = fmu_info(
+        str(arm3_fmu), causalities=["parameter", "input", "output", "local", "independent"]
+    )
+    for v in slave.VARIABLES:
+        line = next(ln for ln in everything.splitlines() if ln.split()[:1] == [v.name])
+        if v.unit:
+            assert v.unit in line.split(), line
+    cli = fmpy_cli("info", str(arm3_fmu))
+    assert cli.returncode == 0, cli.stderr
+    for v in slave.VARIABLES:
+        if v.causality in ("input", "output"):
+            line = next(ln for ln in cli.stdout.splitlines() if ln.split()[:1] == [v.name])
+            assert v.unit in line.split(), line
+
+
+def test_interface_contract(arm3_fmu):
+    root = model_description(arm3_fmu)
+    cs = root.find("CoSimulation").attrib
+    assert cs["needsExecutionTool"] == "false"
+    for flag in (
+        "canHandleVariableCommunicationStepSize",
+        "canGetAndSetFMUstate",
+        "canSerializeFMUstate",
+    ):
+        assert cs[flag] == "true", flag
+    de = root.find("DefaultExperiment").attrib
+    assert (float(de["startTime"]), float(de["stopTime"]), float(de["stepSize"])) == (
+        0.0,
+        1.0,
+        1e-3,
+    )
+    svs = root.find("ModelVariables").findall("ScalarVariable")
+    by_name = {sv.get("name"): sv for sv in svs}
+    params = [*arm3.UNITS, "hanging", "rtol", "atol"]
+    for name in params:
+        assert by_name[name].get("causality") == "parameter"
+        assert by_name[name].get("variability") == "fixed"
+    paper = arm3.ArmParameters()
+    for name in arm3.UNITS:
+        assert float(by_name[name].find("Real").get("start")) == getattr(paper, name)
+    assert by_name["hanging"].find("Boolean").get("start") == "false"
+    for i in (1, 2, 3):
+        th, om, tau = by_name[f"theta{i}"], by_name[f"omega{i}"], by_name[f"tau{i}"]
+        assert (th.get("causality"), th.get("initial")) == ("output", "exact")
+        assert (om.get("causality"), om.get("initial")) == ("output", "exact")
+        assert float(th.find("Real").get("start")) == 0.0
+        assert float(om.find("Real").get("start")) == 1.0  # Table I case 2 by default
+        assert tau.get("causality") == "input"
+    calculated = [
+        "hand_x",
+        "hand_y",
+        "hand_vx",
+        "hand_vy",
+        "kinetic_energy",
+        "potential_energy",
+        "total_energy",
+        "work",
+    ]
+    index = {sv.get("name"): i for i, sv in enumerate(svs, start=1)}
+    ms = root.find("ModelStructure")
+    outputs = [int(u.get("index")) for u in ms.find("Outputs")]
+    assert outputs == [
+        index[n] for n in ["theta1", "theta2", "theta3", "omega1", "omega2", "omega3", *calculated]
+    ]
+    initial = [int(u.get("index")) for u in ms.find("InitialUnknowns")]
+    assert initial == [index[n] for n in calculated]
+    # Schema order of the top-level elements.
+    tags = [c.tag for c in root]
+    assert (
+        tags.index("CoSimulation")
+        < tags.index("UnitDefinitions")
+        < tags.index("LogCategories")
+        < tags.index("DefaultExperiment")
+        < tags.index("ModelVariables")
+    )
+
+
+def test_build_is_reproducible_and_bundles_the_library(arm3_fmu, tmp_path):
+    again = build_fmu(tmp_path / "again" / "Arm3.fmu")
+    assert again.read_bytes() == arm3_fmu.read_bytes()
+    with zipfile.ZipFile(arm3_fmu) as z:
+        names = set(z.namelist())
+        for src in (ROOT / "fmu_src" / "arm3").glob("*.py"):
+            assert z.read(f"resources/arm3/{src.name}") == src.read_bytes()
+    assert {
+        "resources/arm3_fmu.py",
+        "resources/arm3_fmu_slave.py",
+        "binaries/linux64/Arm3.so",
+    } <= names
+    assert not any("__pycache__" in n for n in names)
+
+
+def test_cli_writes_the_fmu(tmp_path):
+    out = tmp_path / "cli" / "Arm3.fmu"
+    r = subprocess.run(
+        [sys.executable, "-m", "study.build_fmu", "--out", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    assert zipfile.is_zipfile(out)
+    bad = subprocess.run(
+        [sys.executable, "-m", "study.build_fmu", "--out", str(tmp_path / "x.zip")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert bad.returncode != 0 and "--out must end in .fmu" in bad.stderr
+
+
+def test_fmu_xml_rejects_missing_or_unknown_units():
+    xml = (
+        b'<fmiModelDescription fmiVersion="2.0" modelName="M" guid="x"><CoSimulation '
+        b'modelIdentifier="M"/><ModelVariables><ScalarVariable name="a" valueReference="0" '
+        b'causality="output"><Real/></ScalarVariable></ModelVariables><ModelStructure>'
+        b'<Outputs><Unknown index="1"/></Outputs></ModelStructure></fmiModelDescription>'
+    )
+    with pytest.raises(ModelDescriptionError, match="Real variable a has no unit"):
+        finish_model_description(xml, units={})
+    with pytest.raises(ModelDescriptionError, match="unknown variables"):
+        finish_model_description(xml, units={"a": "m", "b": "m"})
+    with pytest.raises(ModelDescriptionError, match="furlong"):
+        finish_model_description(xml, units={"a": "furlong"})
+    out = ET.fromstring(finish_model_description(xml, units={"a": "m"}))
+    assert out.find("ModelVariables/ScalarVariable/Real").get("unit") == "m"
+    assert out.find("ModelStructure/InitialUnknowns/Unknown").get("index") == "1"
+
+
+ISOLATED_CHILD = r"""
+import importlib.util, json, sys
+sys.path.extend(json.loads(sys.argv[2]))        # site-packages, without running .pth files
+for name in ("arm3", "study", "arm3_fmu_slave"):
+    assert importlib.util.find_spec(name) is None, f"{name} importable outside the FMU"
+from fmpy import simulate_fmu
+r = simulate_fmu(sys.argv[1], stop_time=0.1, output_interval=1e-2,
+                 start_values={"omega1": 0.5, "m3": 0.7, "hanging": True})
+print(json.dumps({
+    "arm3_file": sys.modules["arm3"].__file__,
+    "final": [float(r[n][-1]) for n in ("theta1", "theta2", "theta3",
+                                        "omega1", "omega2", "omega3")],
+}))
+"""
+
+
+def test_fmu_runs_without_the_project(arm3_fmu, tmp_path):
+    # -I -S: no user site, no cwd, and no .pth processing, so the editable install's
+    # import hook for arm3 is absent; only plain site-packages (fmpy, numpy) are added.
+    site = sorted({sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]})
+    r = subprocess.run(
+        [sys.executable, "-I", "-S", "-c", ISOLATED_CHILD, str(arm3_fmu), json.dumps(site)],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    got = json.loads(r.stdout.strip().splitlines()[-1])
+    assert "resources" in Path(got["arm3_file"]).parts
+    assert not Path(got["arm3_file"]).is_relative_to(ROOT)
+    p = arm3.ArmParameters(m3=0.7, convention="hanging")
+    ref = arm3.simulate(p, (0, 0, 0, 0.5, 1, 1), [k * 1e-2 for k in range(11)])
+    # The same library: equal up to the last-ulp difference in fmpy's communication times.
+    assert got["final"] == pytest.approx(list(ref.y[-1]), rel=1e-12, abs=1e-12)
