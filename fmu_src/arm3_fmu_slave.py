@@ -134,6 +134,7 @@ STATE_NAMES = ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3")
 INPUT_NAMES = ("tau1", "tau2", "tau3")
 DERIVED_NAMES = tuple(v.name for v in VARIABLES if v.initial == "calculated")
 _SET_BEFORE_INIT_ONLY = frozenset(v.name for v in VARIABLES if v.causality != "input")
+STORED = tuple(v for v in VARIABLES if v.name not in DERIVED_NAMES)  # in the FMU state
 _NAN = float("nan")
 _NAN_OUTPUTS = (_NAN,) * len(DERIVED_NAMES)
 # value reference -> (0, name in the stored values | 1, index in y | 2, index in the outputs)
@@ -240,7 +241,7 @@ def snapshot_from_bytes(data: bytes) -> Snapshot:
     doc = json.loads(bytes(data).decode("utf-8"))
     if not isinstance(doc, dict) or doc.get("format") != STATE_FORMAT:
         raise ValueError(f"not an {STATE_FORMAT} document")
-    names = [v.name for v in VARIABLES]
+    names = [v.name for v in STORED]
     if list(doc["values"]) != names:
         raise ValueError("the variable list differs from this FMU's")
     values = tuple(
@@ -250,7 +251,7 @@ def snapshot_from_bytes(data: bytes) -> Snapshot:
             if v.type == "Boolean"
             else float.fromhex(doc["values"][v.name]),
         )
-        for v in VARIABLES
+        for v in STORED
     )
     st = doc["state"]
     state = None
@@ -282,7 +283,7 @@ class Arm3(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._values = {v.name: v.start for v in VARIABLES}
+        self._values = {v.name: v.start for v in VARIABLES if v.name not in DERIVED_NAMES}
         self._initialized = False
         self._t0 = 0.0
         self._state: IntegratorState | None = None
@@ -417,8 +418,14 @@ class Arm3(Fmi2Slave):
         st = self._state
         if st is not None and st is self._derived_for:
             return self._derived
-        if st is None or self._outputs is None:
-            return _NAN_OUTPUTS
+        if st is None:
+            # Before initialization (or after a bad one): the outputs of the start values.
+            if self._initialized or self._build_model():
+                return _NAN_OUTPUTS
+            try:
+                return self._outputs(tuple(self._values[n] for n in STATE_NAMES) + (0.0,))
+            except Exception:
+                return _NAN_OUTPUTS
         try:
             out = self._outputs(st.y)
         except Exception as exc:  # e.g. overflow on an absurd state; never fatal
@@ -552,9 +559,10 @@ class Arm3(Fmi2Slave):
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:
-        if isinstance(state, BadSnapshot):
+        try:
+            return snapshot_to_bytes(state)
+        except Exception:  # static: cannot log; b"" deserializes to a BadSnapshot
             return b""
-        return snapshot_to_bytes(state)
 
     @staticmethod
     def _fmu_state_from_bytes(data: bytes):

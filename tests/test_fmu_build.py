@@ -257,3 +257,61 @@ def test_fmu_runs_without_the_project(arm3_fmu, tmp_path):
     ref = arm3.simulate(p, (0, 0, 0, 0.5, 1, 1), [k * 1e-2 for k in range(11)])
     # The same library: equal up to the last-ulp difference in fmpy's communication times.
     assert got["final"] == pytest.approx(list(ref.y[-1]), rel=1e-12, abs=1e-12)
+
+
+class Slave:
+    """One Arm3.fmu instance under fmpy's FMU2Slave, with every log message captured.
+
+    ``step`` returns the FMI status instead of raising, so tests can assert on it.
+    """
+
+    def __init__(self, fmu: Path, name: str = "test"):
+        from fmpy.fmi2 import FMU2Slave
+
+        from study.fmu_run import _callbacks, extracted
+
+        unzipdir, self.md = extracted(fmu)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.reals = [v.name for v in self.md.modelVariables if v.type == "Real"]
+        self.log: list[tuple[int, str]] = []
+        self.fmu = FMU2Slave(
+            guid=self.md.guid, unzipDirectory=unzipdir, modelIdentifier="Arm3", instanceName=name
+        )
+        self.fmu.instantiate(callbacks=_callbacks(self.log), loggingOn=True)
+
+    def set(self, **values) -> None:
+        for name, value in values.items():
+            v = self.vars[name]
+            if v.type == "Boolean":
+                self.fmu.setBoolean([v.valueReference], [bool(value)])
+            else:
+                self.fmu.setReal([v.valueReference], [float(value)])
+
+    def init(self, t0: float = 0.0, **values) -> None:
+        self.fmu.setupExperiment(startTime=t0)
+        self.set(**values)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def get(self, *names: str) -> list[float]:
+        return self.fmu.getReal([self.vars[n].valueReference for n in names])
+
+    def snapshot(self) -> list[float]:
+        """Every Real variable's value."""
+        return self.get(*self.reals)
+
+    def step(self, t: float, h: float) -> int:
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        except FMICallException as exc:
+            return exc.status
+        return 0
+
+    def errors(self) -> list[str]:
+        return [m for s, m in self.log if s >= 3]
+
+    def free(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
