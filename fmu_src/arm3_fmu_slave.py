@@ -528,10 +528,12 @@ class Arm3(Fmi2Slave):
             return True  # a zero step (or one ulp behind): nothing to integrate
         try:
             self._state = advance(self._rhs, st, t_end, tau, self._tol)
-        except IntegrationError as exc:
+        except (IntegrationError, ArithmeticError) as exc:
             # The state stays at the step start, which is what fmi2LastSuccessfulTime reports.
+            # ArithmeticError: float overflow in the error norm (absurd tolerances or state).
+            why = str(exc) if isinstance(exc, IntegrationError) else f"float overflow ({exc})"
             self.log(
-                f"integration from t={st.t!r} s to {t_end!r} s failed: {exc}", Fmi2Status.error
+                f"integration from t={st.t!r} s to {t_end!r} s failed: {why}", Fmi2Status.error
             )
             return False
         return True
