@@ -1,0 +1,55 @@
+# Every number of the study. Validated by study/config.py (unknown keys are errors).
+# Angles may be written as pi-expressions: pi/4, 3pi/4. Units: SI (m, kg, s, rad, N m).
+
+study:
+  record_wall_time: true   # false: wall_s is NaN and every parquet/MCAP output is byte-reproducible
+  mcap: true               # write one MCAP log per paper-case run under data/mcap/
+
+body:                      # the paper's values (section II.A); the convention is chosen per run
+  L1: 0.36
+  L2: 0.30
+  L3: 0.20
+  z1: 0.16
+  z2: 0.13
+  z3: 0.10
+  m1: 2.07
+  m2: 1.16
+  m3: 0.54
+  g: 9.81
+
+ivp:
+  rtol: 1.0e-12            # FMU internal DOPRI5 and the library runs of the printed model
+  atol: 1.0e-12
+  conventions: [upright, hanging]
+  ode45:                   # MATLAB ode45 defaults; minimum step 16 eps |t| as in MATLAB
+    rtol: 1.0e-3
+    atol: 1.0e-6
+    scipy_rk45: true       # also run scipy's RK45 at these tolerances
+  cases:                   # Table I, in the paper's order; grid linspace(t0, tf, n)
+    I-1: {t0: 0, tf: 0.1, n: 100, theta0: [0, 0, 0], omega0: [1, 1, 1], paper: "Fig. 2A", figure: "2A"}
+    I-2: {t0: 0, tf: 1.0, n: 100, theta0: [0, 0, 0], omega0: [1, 1, 1], paper: "Fig. 2B, truncated: unable to meet integration tolerances", figure: "2B"}
+    I-3: {t0: 0, tf: 0.1, n: 100, theta0: [0, 0, 0], omega0: [0.1, 0.1, 0.1], paper: "Fig. 3A", figure: "3A"}
+    I-4: {t0: 0, tf: 1.0, n: 100, theta0: [0, 0, 0], omega0: [0.1, 0.1, 0.1], paper: "Fig. 3B, truncated: unable to meet integration tolerances", figure: "3B"}
+
+bvp:
+  collocation_tol: 1.0e-6  # scipy solve_bvp tol (bvp4c analogue; MATLAB's default RelTol is 1e-3)
+  max_nodes: 20000         # scipy's default is 1000
+  shooting_tol: 1.0e-10    # [rad] max |theta(tf) - thetaf| and continuity defect for shooting
+  max_iter: 50             # Newton iterations (single and multiple shooting)
+  phases: [1, 4, 16]       # multiple shooting: the paper's "break the phase into small phases"
+  verify_rtol: 1.0e-12     # FMU tolerances for the phase-by-phase re-simulation
+  verify_atol: 1.0e-12
+  guesses:                 # extra constant guesses (collocation), to expose non-unique solutions
+    still: {theta: [0, 0, 0], omega: [0, 0, 0]}
+    reverse: {theta: [0, 0, 0], omega: [-1, -1, -1]}
+    line: {theta: [pi/8, pi/8, pi/8], omega: [pi/4, pi/4, pi/4]}
+  cases:                   # Table II, in the paper's order; guess theta = 0, omega = 1 on n points
+    II-1: {tf: 0.1, n: 100, theta0: [0, 0, 0], thetaf: [pi/4, pi/4, pi/4], paper: "Fig. 4", figure: "4"}
+    II-2: {tf: 1, n: 100, theta0: [0, 0, 0], thetaf: [pi/4, pi/4, pi/4], paper: "Fig. 5", figure: "5"}
+    II-3: {tf: 2, n: 100, theta0: [0, 0, 0], thetaf: [pi/4, pi/4, pi/4], paper: "Fig. 6", figure: "6"}
+    II-4: {tf: 3, n: 100, theta0: [0, 0, 0], thetaf: [pi/4, pi/4, pi/4], paper: "No Solution (singular Jacobian)"}
+    II-5: {tf: 1, n: 100, theta0: [0, 0, 0], thetaf: [pi/4, 3pi/4, pi], paper: "No Solution (singular Jacobian)"}
+    II-6: {tf: 1, n: 100, theta0: [0, 0, 0], thetaf: [pi/4, 3pi/4, 3pi/4], paper: "Fig. 7", figure: "7"}
+
+report:
+  dpi: 110

@@ -1,0 +1,224 @@
+"""Initial-value runs of Table I: the FMU (corrected model), the printed equations through the
+library, and ode45-like runs (DOPRI5 at rtol 1e-3, atol 1e-6 with MATLAB's minimum step
+16 eps |t|; scipy's RK45 at the same tolerances).
+
+Every runner returns an ``IvpRun`` and never raises on a solver failure: the failure is the
+run's ``status`` ("ok" | "failed") and ``message``; the arrays stop where the solver stopped.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import arm3
+from study.cases import STATE_NAMES, energy_drift, ivp_grid, ivp_y0, mass_matrix_stats
+from study.config import IvpCase, Ode45Settings
+
+FMU_OUTPUTS = list(STATE_NAMES) + ["total_energy", "work"]
+
+
+@dataclass(frozen=True)
+class IvpRun:
+    """One simulated Table I run.
+
+    t (n,) [s]; y (6, n) theta [rad], omega [rad/s]; energy (n,) total energy [J];
+    work (n,) [J]; steps: integrator steps (``steps_kind`` "integrator") or communication
+    steps (``"communication"``, for the FMU, whose internal counter is not an output);
+    settings: solver settings for the MCAP metadata.
+    """
+
+    case: str
+    model: str
+    convention: str
+    solver: str
+    status: str
+    message: str
+    t: np.ndarray
+    y: np.ndarray
+    energy: np.ndarray
+    work: np.ndarray
+    steps: int
+    steps_kind: str
+    n_rejected: int
+    wall_s: float
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def run_id(self) -> str:
+        """File-name-safe id, e.g. ``I-2_corrected_upright_fmu``."""
+        return f"{self.case}_{self.model}_{self.convention}_{self.solver}"
+
+
+def run_fmu_case(
+    fmu_path: str | Path, case: IvpCase, p: arm3.ArmParameters, *, rtol: float, atol: float
+) -> IvpRun:
+    """The corrected model through the FMU under fmpy, on linspace(T0, Tf, N).
+
+    Body parameters and the convention are set as FMU start values; the communication
+    interval is (Tf - T0) / (N - 1).
+    """
+    from study.fmu_run import run_fmu  # imported late: the FMU engineer's module
+
+    start_values: dict[str, float | bool] = {
+        k: float(v) for k, v in p.as_dict().items() if k != "convention"
+    }
+    start_values["hanging"] = p.convention == "hanging"
+    start_values.update(dict(zip(STATE_NAMES, ivp_y0(case))))
+    grid = ivp_grid(case)
+    res = run_fmu(
+        fmu_path,
+        start_time=case.t0,
+        stop_time=case.tf,
+        output_interval=(case.tf - case.t0) / (case.n - 1),
+        start_values=start_values,
+        outputs=FMU_OUTPUTS,
+        rtol=rtol,
+        atol=atol,
+    )
+    t = np.asarray(res.t, dtype=float)
+    y = np.array([np.asarray(res.values[n], dtype=float) for n in STATE_NAMES]).reshape(6, -1)
+    status = "ok" if res.status == "ok" and t.size == grid.size else "failed"
+    message = res.message if res.status != "ok" else ""
+    if res.status == "ok" and t.size != grid.size:
+        message = f"FMU returned {t.size} samples, expected {grid.size}"
+    return IvpRun(
+        case=case.case,
+        model="corrected",
+        convention=p.convention,
+        solver="fmu",
+        status=status,
+        message=message,
+        t=t,
+        y=y,
+        energy=np.asarray(res.values["total_energy"], dtype=float),
+        work=np.asarray(res.values["work"], dtype=float),
+        steps=max(t.size - 1, 0),
+        steps_kind="communication",
+        n_rejected=0,
+        wall_s=float(res.wall_s),
+        settings={"solver": "Arm3.fmu internal DOPRI5 via fmpy", "rtol": rtol, "atol": atol},
+    )
+
+
+def run_library_case(
+    case: IvpCase,
+    p: arm3.ArmParameters,
+    *,
+    model: str,
+    tol: arm3.Tolerances,
+    solver: str = "dopri5",
+) -> IvpRun:
+    """``arm3.simulate`` (plain-float DOPRI5) with tolerances ``tol`` on linspace(T0, Tf, N).
+
+    The energy column is the physical (corrected) energy, so for ``model="printed"`` its
+    drift measures how far the printed equations are from conserving it.
+    """
+    start = time.perf_counter()
+    traj = arm3.simulate(p, ivp_y0(case), list(ivp_grid(case)), model=model, tol=tol)
+    wall = time.perf_counter() - start
+    y = np.array(traj.y, dtype=float).T
+    return IvpRun(
+        case=case.case,
+        model=model,
+        convention=p.convention,
+        solver=solver,
+        status=traj.status,
+        message=traj.message,
+        t=np.array(traj.t, dtype=float),
+        y=y,
+        energy=np.asarray(arm3.total_energy(tuple(y[:3]), tuple(y[3:]), p), dtype=float),
+        work=np.array(traj.work, dtype=float),
+        steps=traj.n_steps,
+        steps_kind="integrator",
+        n_rejected=traj.n_rejected,
+        wall_s=wall,
+        settings={
+            "solver": f"arm3.simulate DOPRI5 ({solver})",
+            "rtol": tol.rtol,
+            "atol": tol.atol,
+            "h_min_rel": tol.h_min_rel,
+        },
+    )
+
+
+def ode45_tolerances(o: Ode45Settings) -> arm3.Tolerances:
+    """MATLAB ode45's defaults: the given rtol/atol and minimum step 16 eps |t|."""
+    return arm3.Tolerances(rtol=o.rtol, atol=o.atol, h_min_rel=16 * np.finfo(float).eps)
+
+
+def run_scipy_rk45(case: IvpCase, p: arm3.ArmParameters, *, model: str, o: Ode45Settings) -> IvpRun:
+    """scipy ``solve_ivp(method="RK45")`` at ode45's tolerances, evaluated at the grid."""
+    from scipy.integrate import solve_ivp
+
+    rhs = arm3.make_rhs(p, model)
+    zero = (0.0, 0.0, 0.0)
+    grid = ivp_grid(case)
+    start = time.perf_counter()
+    sol = solve_ivp(
+        lambda t, y: rhs(t, y, zero),
+        (case.t0, case.tf),
+        ivp_y0(case),
+        method="RK45",
+        t_eval=grid,
+        rtol=o.rtol,
+        atol=o.atol,
+    )
+    wall = time.perf_counter() - start
+    y = np.asarray(sol.y, dtype=float)
+    return IvpRun(
+        case=case.case,
+        model=model,
+        convention=p.convention,
+        solver="scipy_rk45",
+        status="ok" if sol.status == 0 else "failed",
+        message="" if sol.status == 0 else str(sol.message),
+        t=np.asarray(sol.t, dtype=float),
+        y=y,
+        energy=np.asarray(arm3.total_energy(tuple(y[:3]), tuple(y[3:]), p), dtype=float),
+        work=np.zeros(sol.t.size),
+        # solve_ivp reports evaluations, not steps: RK45 makes 6 per accepted or rejected step.
+        steps=int(sol.nfev // 6),
+        steps_kind="integrator",
+        n_rejected=-1,
+        wall_s=wall,
+        settings={"solver": "scipy.integrate.solve_ivp RK45", "rtol": o.rtol, "atol": o.atol},
+    )
+
+
+def summary_row(run: IvpRun, p: arm3.ArmParameters, *, record_wall_time: bool) -> dict:
+    """One ``ivp.parquet`` row (schema in docs/study.md)."""
+    y = run.y
+    final = y[:, -1] if y.shape[1] else np.full(6, np.nan)
+    min_eig, max_cond = mass_matrix_stats(y, p)
+    with np.errstate(invalid="ignore"):
+        max_omega = float(np.nanmax(np.abs(y[3:]))) if y.size else float("nan")
+    row = {
+        "case": run.case,
+        "model": run.model,
+        "convention": run.convention,
+        "solver": run.solver,
+        "status": run.status,
+        "message": run.message,
+        "t_end": float(run.t[-1]) if run.t.size else float("nan"),
+        "n_out": int(run.t.size),
+    }
+    row.update({f"{n}_f": float(v) for n, v in zip(STATE_NAMES, final)})
+    row.update(
+        {
+            "max_abs_omega": max_omega,
+            "energy_drift": energy_drift(run.energy, run.work),
+            "steps": int(run.steps),
+            "steps_kind": run.steps_kind,
+            "n_rejected": int(run.n_rejected),
+            "rtol": float(run.settings.get("rtol", float("nan"))),
+            "atol": float(run.settings.get("atol", float("nan"))),
+            "min_eig_M": min_eig,
+            "max_cond_M": max_cond,
+            "wall_s": float(run.wall_s) if record_wall_time else float("nan"),
+        }
+    )
+    return row
