@@ -59,29 +59,48 @@ def batch_rhs(t: float, Y: np.ndarray, tau, k: Coefficients) -> np.ndarray:
     """dY/dt, shape (6, N), for states Y (6, N) and torques tau [N m]: a scalar, one
     (shoulder, elbow, wrist) triple of shape (3,) or (3, 1) for all members, or (3, N).
 
-    The same algebra as ``dynamics.forces`` and ``dynamics.solve_sym3``, arranged to keep
-    numpy temporaries few. Works for complex Y too (complex-step differentiation).
+    The same algebra as ``dynamics.forces`` and ``dynamics.solve_sym3`` (agreeing with
+    ``make_rhs`` to ~1e-15 relative in the state derivative). Works for complex Y too
+    (complex-step differentiation).
     """
-    q1, q2, q3, u1, u2, u3 = Y
-    d12 = q1 - q2
-    d13 = q1 - q3
-    d23 = q2 - q3
-    d = k.b12 * np.cos(d12)
-    e = k.b13 * np.cos(d13)
-    f = k.b23 * np.cos(d23)
-    s12 = k.b12 * np.sin(d12)
-    s13 = k.b13 * np.sin(d13)
-    s23 = k.b23 * np.sin(d23)
+    Y = np.asarray(Y)
+    tau = _joint_torques(tau)
+    dtype = np.result_type(Y, k.J1, k.b12, k.G1, *(np.asarray(x).dtype for x in tau))
+    shape = (6,) + np.broadcast_shapes(Y.shape[1:], np.shape(k.J1))
+    out = np.empty(shape, dtype=dtype)
+    _rhs_into(Y, tau, k, out)
+    return out
+
+
+def _rhs_into(Y, tau, k: Coefficients, out) -> None:
+    """Write dY/dt into ``out`` (6, n); ``tau`` is three rows from ``_joint_torques``."""
+    # numpy's float64 sin and cos are scalar libm loops here (~13 ns/element), its tan is
+    # vectorised (~3.5 ns). So sin and cos of the three angles come from one tan of the
+    # half angles, and those of the differences from the angle-difference identities:
+    # 3 tan calls instead of 9 sin/cos calls, accurate to ~1 ulp.
+    t = np.tan(0.5 * Y[:3])
+    t2 = t * t
+    den = 1.0 / (1.0 + t2)
+    sn = (t + t) * den
+    cs = (1.0 - t2) * den
+    s1, s2, s3 = sn
+    c1, c2, c3 = cs
+    u1, u2, u3 = Y[3], Y[4], Y[5]
+    d = k.b12 * (c1 * c2 + s1 * s2)
+    e = k.b13 * (c1 * c3 + s1 * s3)
+    f = k.b23 * (c2 * c3 + s2 * s3)
+    s12 = k.b12 * (s1 * c2 - c1 * s2)
+    s13 = k.b13 * (s1 * c3 - c1 * s3)
+    s23 = k.b23 * (s2 * c3 - c2 * s3)
     w1 = u1 * u1
     w2 = u2 * u2
     w3 = u3 * u3
-    tau = _joint_torques(tau)
     T1 = tau[0] - k.c1 * u1
     T2 = tau[1] - k.c2 * (u2 - u1)
     T3 = tau[2] - k.c3 * (u3 - u2)
-    F1 = k.G1 * np.sin(q1) - s12 * w2 - s13 * w3 + (T1 - T2)
-    F2 = k.G2 * np.sin(q2) + s12 * w1 - s23 * w3 + (T2 - T3)
-    F3 = k.G3 * np.sin(q3) + s13 * w1 + s23 * w2 + T3
+    F1 = k.G1 * s1 - s12 * w2 - s13 * w3 + (T1 - T2)
+    F2 = k.G2 * s2 + s12 * w1 - s23 * w3 + (T2 - T3)
+    F3 = k.G3 * s3 + s13 * w1 + s23 * w2 + T3
     J1, J2, J3 = k.J1, k.J2, k.J3
     A11 = J2 * J3 - f * f
     A12 = e * f - d * J3
@@ -90,12 +109,10 @@ def batch_rhs(t: float, Y: np.ndarray, tau, k: Coefficients) -> np.ndarray:
     A23 = d * e - J1 * f
     A33 = J1 * J2 - d * d
     inv = 1.0 / (J1 * A11 + d * A12 + e * A13)
-    out = np.empty(np.broadcast_shapes(Y.shape, (6,) + np.shape(inv)), dtype=np.result_type(Y, inv))
-    out[0], out[1], out[2] = u1, u2, u3
-    out[3] = (A11 * F1 + A12 * F2 + A13 * F3) * inv
-    out[4] = (A12 * F1 + A22 * F2 + A23 * F3) * inv
-    out[5] = (A13 * F1 + A23 * F2 + A33 * F3) * inv
-    return out
+    out[:3] = Y[3:]
+    np.multiply(A11 * F1 + A12 * F2 + A13 * F3, inv, out=out[3])
+    np.multiply(A12 * F1 + A22 * F2 + A23 * F3, inv, out=out[4])
+    np.multiply(A13 * F1 + A23 * F2 + A33 * F3, inv, out=out[5])
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,6 +147,37 @@ def _joint_torques(tau):
     return tau[:, None] if tau.ndim == 1 else tau
 
 
+BLOCK = 2048
+"""Members per block in ``rk4``: the ~60 temporaries of one RHS evaluation of a block
+(16 kB each) stay in the 2 MB L2 cache instead of streaming through memory."""
+
+
+def _check_inputs(y0, t_out):
+    t_out = np.asarray(t_out, dtype=float)
+    if t_out.ndim != 1 or len(t_out) < 1 or not np.all(np.isfinite(t_out)):
+        raise ValueError("t_out must be a 1-D array of finite times [s]")
+    if np.any(np.diff(t_out) <= 0):
+        raise ValueError("t_out must be strictly increasing [s]")
+    Y = np.array(y0, dtype=float)
+    if Y.ndim != 2 or Y.shape[0] != 6:
+        raise ValueError(f"y0 must have shape (6, N) [rad, rad/s], got {Y.shape}")
+    return Y, t_out
+
+
+def _block_coefficients(k: Coefficients, sl: slice) -> Coefficients:
+    return Coefficients(
+        **{
+            n: (v[sl] if np.ndim(v) else v)
+            for n in Coefficients.__slots__
+            for v in (getattr(k, n),)
+        }
+    )
+
+
+def _block_torque(tau_rows, sl: slice):
+    return tuple(r[sl] if np.ndim(r) and np.shape(r)[-1] > 1 else r for r in tau_rows)
+
+
 def rk4(
     k: Coefficients,
     y0: np.ndarray,
@@ -147,35 +195,56 @@ def rk4(
     t_out : (n_out,) increasing output times [s]; each interval is split into
         ceil(interval / dt) equal steps so that outputs fall on step boundaries.
     dt : maximum step size [s].
-    tau : torques [N m], constant (broadcastable to (3, N)) or a function of t.
+    tau : torques [N m], constant (scalar, (3,), (3, 1) or (3, N)) or a function of t
+        returning one; evaluated at the stage times.
 
     Returns
     -------
     BatchResult with y of shape (n_out, 6, N).
     """
-    t_out = np.asarray(t_out, dtype=float)
-    if dt <= 0 or not np.isfinite(dt):
+    if not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be finite and > 0 s, got {dt!r}")
-    if t_out.ndim != 1 or np.any(np.diff(t_out) <= 0):
-        raise ValueError("t_out must be a strictly increasing 1-D array of times [s]")
-    Y = np.array(y0, dtype=float)
+    Y, t_out = _check_inputs(y0, t_out)
+    N = Y.shape[1]
     out = np.empty((len(t_out),) + Y.shape)
     out[0] = Y
+    blocks = []
+    for a in range(0, N, BLOCK):
+        sl = slice(a, min(N, a + BLOCK))
+        bufs = [np.empty((6, sl.stop - a)) for _ in range(5)]
+        blocks.append((sl, _block_coefficients(k, sl), Y[:, sl], *bufs))
+    const_tau = None if callable(tau) else _joint_torques(tau)
     n = 0
     for i in range(1, len(t_out)):
         t0, t1 = t_out[i - 1], t_out[i]
         m = max(1, int(np.ceil((t1 - t0) / dt * (1 - 1e-12))))
         h = (t1 - t0) / m
+        h2, h6 = 0.5 * h, h / 6.0
         for j in range(m):
             t = t0 + j * h
-            k1 = batch_rhs(t, Y, _torque(tau, t), k)
-            k2 = batch_rhs(t + h / 2, Y + (h / 2) * k1, _torque(tau, t + h / 2), k)
-            k3 = batch_rhs(t + h / 2, Y + (h / 2) * k2, _torque(tau, t + h / 2), k)
-            k4 = batch_rhs(t + h, Y + h * k3, _torque(tau, t + h), k)
-            k2 += k3
-            k1 += k4
-            k1 += 2.0 * k2
-            Y += (h / 6.0) * k1
+            if const_tau is None:
+                taus = [_joint_torques(tau(s)) for s in (t, t + h2, t + h)]
+            else:
+                taus = [const_tau] * 3
+            for sl, kb, y, tmp, k1, k2, k3, k4 in blocks:
+                ta, tb, tc = (_block_torque(x, sl) for x in taus)
+                _rhs_into(y, ta, kb, k1)
+                np.multiply(k1, h2, out=tmp)
+                tmp += y
+                _rhs_into(tmp, tb, kb, k2)
+                np.multiply(k2, h2, out=tmp)
+                tmp += y
+                _rhs_into(tmp, tb, kb, k3)
+                np.multiply(k3, h, out=tmp)
+                tmp += y
+                _rhs_into(tmp, tc, kb, k4)
+                # y += h/6 (k1 + 2 k2 + 2 k3 + k4), in place on the block's view of Y.
+                k2 += k3
+                k2 *= 2.0
+                k1 += k4
+                k1 += k2
+                k1 *= h6
+                y += k1
         n += m
         out[i] = Y
     return BatchResult(t_out, out, n)
@@ -200,10 +269,10 @@ def dopri5(
 
     Raises
     ------
-    RuntimeError if the step size underflows or ``max_steps`` is exceeded.
+    ValueError for a bad ``y0`` or ``t_out``; RuntimeError if a member's derivative is
+    non-finite, the step size underflows or ``max_steps`` is exceeded.
     """
-    t_out = np.asarray(t_out, dtype=float)
-    Y = np.array(y0, dtype=float)
+    Y, t_out = _check_inputs(y0, t_out)
     out = np.empty((len(t_out),) + Y.shape)
     out[0] = Y
     t, h = float(t_out[0]), float(h0)
@@ -215,6 +284,12 @@ def dopri5(
             s = t_end - t if last else h
             f = batch_rhs
             k1 = f(t, Y, _torque(tau, t), k)
+            if not np.all(np.isfinite(k1)):
+                bad = np.flatnonzero(~np.all(np.isfinite(k1), axis=0))
+                raise RuntimeError(
+                    f"batch dopri5: non-finite derivative at t={t!r} s for member(s) "
+                    f"{bad[:10].tolist()} (a NaN or infinite torque or state)"
+                )
             k2 = f(t + C2 * s, Y + s * (A21 * k1), _torque(tau, t + C2 * s), k)
             k3 = f(t + C3 * s, Y + s * (A31 * k1 + A32 * k2), _torque(tau, t + C3 * s), k)
             k4 = f(
