@@ -147,9 +147,10 @@ def _joint_torques(tau):
     return tau[:, None] if tau.ndim == 1 else tau
 
 
-BLOCK = 2048
-"""Members per block in ``rk4``: the ~60 temporaries of one RHS evaluation of a block
-(16 kB each) stay in the 2 MB L2 cache instead of streaming through memory."""
+BLOCK = 4096
+"""Members per block in ``rk4``: a block's RHS temporaries (32 kB each) stay in the L2
+cache instead of streaming through memory; smaller blocks pay numpy's per-call overhead
+(measured here: 4096 beats 2048 and unblocked 10^4 at N = 10^4)."""
 
 
 def _check_inputs(y0, t_out):
