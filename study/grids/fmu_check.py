@@ -1,0 +1,55 @@
+"""Re-run a sample of grid members through Arm3.fmu and compare with the library.
+
+The FMU jobs run in spawned worker processes that import only this module and
+``study.fmu_run`` (not ``arm3``), because an FMU's bundled ``arm3`` would otherwise be
+shadowed by the host's copy (see STACK.md). ``FmuJob`` is plain data, so it pickles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+STATES = ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3")
+
+
+@dataclass(frozen=True)
+class FmuJob:
+    """One member's FMU run: start values (FMU names), horizon [s], output interval [s],
+    constant torque and pulse torque (3,) [N m] with the pulse window (start, end) [s]."""
+
+    fmu_path: str
+    start_values: dict
+    stop_time: float
+    output_interval: float
+    tau_const: tuple
+    tau_pulse: tuple
+    pulse: tuple
+    tol: float
+
+
+def run_job(job: FmuJob) -> dict:
+    """Run ``job`` with ``study.fmu_run.run_fmu``; returns t (n,), y (6, n), status, message."""
+    from study.fmu_run import run_fmu
+
+    c, p = np.asarray(job.tau_const, float), np.asarray(job.tau_pulse, float)
+    a, b = job.pulse
+
+    def torque(t):
+        # run_fmu samples at each interval's start; the tiny margin keeps edges on-grid.
+        on = a - 1e-9 <= t < b - 1e-9
+        return c + p if on else c
+
+    r = run_fmu(
+        job.fmu_path,
+        stop_time=job.stop_time,
+        output_interval=job.output_interval,
+        start_values=job.start_values,
+        torque=torque if (np.any(c) or np.any(p)) else None,
+        outputs=list(STATES),
+        rtol=job.tol,
+        atol=job.tol,
+    )
+    y = np.array([r.values[n] for n in STATES])
+    return {"t": r.t, "y": y, "status": r.status, "message": r.message, "wall_s": r.wall_s}
