@@ -58,7 +58,10 @@ def test_batch_rhs_supports_complex_step_differentiation():
     Y = rng.uniform(-2, 2, (6, 4))
     V = rng.standard_normal((6, 4))
     h = 1e-30
-    jv = np.imag(batch.batch_rhs(0.0, Y + 1j * h * V, 0.0, k)) / h
+    fc = batch.batch_rhs(0.0, Y + 1j * h * V, 0.0, k)
+    # The real part is the real evaluation bit for bit (the variational code relies on it).
+    np.testing.assert_array_equal(fc.real, batch.batch_rhs(0.0, Y, 0.0, k))
+    jv = np.imag(fc) / h
     e = 1e-6
     fd = (batch.batch_rhs(0.0, Y + e * V, 0.0, k) - batch.batch_rhs(0.0, Y - e * V, 0.0, k)) / (
         2 * e

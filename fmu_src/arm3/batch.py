@@ -78,7 +78,7 @@ def _rhs_into(Y, tau, k: Coefficients, out) -> None:
     # vectorised (~3.5 ns). So sin and cos of the three angles come from one tan of the
     # half angles, and those of the differences from the angle-difference identities:
     # 3 tan calls instead of 9 sin/cos calls, accurate to ~1 ulp.
-    t = np.tan(0.5 * Y[:3])
+    t = _tan(0.5 * Y[:3])
     t2 = t * t
     den = 1.0 / (1.0 + t2)
     sn = (t + t) * den
@@ -127,6 +127,18 @@ class BatchResult:
     y: np.ndarray
     n_steps: int
     n_rejected: int = 0
+
+
+def _tan(x):
+    """np.tan, but complex arguments go through the real tan (exact identity
+    tan(a + ib) = (tan a + i tanh b) / (1 - i tan a tanh b)): numpy's complex tan differs
+    from its vectorised real tan by an ulp, and complex-step users rely on the real part
+    of f(y + i h v) equalling f(y) bit for bit."""
+    if not np.iscomplexobj(x):
+        return np.tan(x)
+    ta = np.tan(np.ascontiguousarray(x.real))
+    tb = np.tanh(x.imag)
+    return (ta + 1j * tb) / (1.0 - 1j * (ta * tb))
 
 
 def _torque(tau, t):
