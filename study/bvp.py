@@ -14,8 +14,8 @@ Shooting integrates each phase with the library's plain-float DOPRI5 step
 sequence for the finite-difference perturbations, so that the difference quotients are
 smooth in the perturbation (an adaptive run per column would add step-selection noise of
 order tol / FD_STEP). For a handful of columns this is several times faster than the
-numpy batch integrator, whose cost per step is dominated by numpy call overhead. Neither solver raises when it fails:
-the solution has ``converged=False`` and a message.
+numpy batch integrator, whose cost per step is dominated by numpy call overhead.
+Neither solver raises when it fails: the solution has ``converged=False`` and a message.
 """
 
 from __future__ import annotations
@@ -24,18 +24,21 @@ import math
 import time
 from dataclasses import dataclass
 
-import numpy as np
-from scipy.integrate import solve_bvp
-
 import arm3
+import numpy as np
 from arm3.batch import batch_rhs
 from arm3.integrators import dopri5_step, error_norm, initial_step
+from scipy.integrate import solve_bvp
 
-SHOOT_RTOL = 1e-12  # DOPRI5 tolerances of the shooting integrations
-SHOOT_ATOL = 1e-12
-SHOOT_MAX_STEPS = 200_000  # per phase integration
-FD_STEP = 1e-6  # relative central-difference step of the shooting Jacobian
+SHOOT_RTOL = 1e-10  # DOPRI5 tolerances of the shooting integrations
+SHOOT_ATOL = 1e-10
+SHOOT_MAX_STEPS = 3000  # accepted+rejected steps per phase integration (a legit Table II
+# trajectory needs < 1000; beyond that Newton is exploring a whipping branch)
+FD_STEP = 1e-7  # relative forward-difference step of the shooting Jacobian
 SINGULAR_COND = 1e14  # a Newton matrix this ill-conditioned counts as singular
+MAX_STEP = 5.0  # [rad, rad/s] cap on one Newton update's largest component (a trust radius:
+# far excursions whip the arm to |omega| ~ 100 rad/s, where one integration costs seconds)
+LINE_SEARCH = 4  # reductions by 4 before the iteration gives up
 
 
 @dataclass(frozen=True)
@@ -148,6 +151,7 @@ def solve_collocation(
 
 
 _ZERO = (0.0, 0.0, 0.0)
+DENSE_TOL = arm3.Tolerances(rtol=1e-12, atol=1e-12, max_steps=20 * SHOOT_MAX_STEPS)
 
 
 def _adaptive(rhs, y: tuple, span: float, tol: arm3.Tolerances) -> tuple[tuple, list]:
@@ -214,29 +218,33 @@ class _Shooter:
     def unknowns(self, S: np.ndarray) -> np.ndarray:
         return np.concatenate([S[3:, 0], S[:, 1:].T.ravel()])
 
-    def residual_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """R(x) and dR/dx by central differences on the base run's step sequence."""
+    def residual(self, x: np.ndarray) -> tuple[np.ndarray, list]:
+        """R(x), plus what ``jacobian`` needs: per phase (start, end, accepted steps)."""
         S = self.starts(x)
-        k = self.k_phases
-        E = np.empty((6, k))
-        J = np.zeros((3 + 6 * (k - 1), x.size))
-        col = 0
-        for j in range(k):
+        runs = []
+        for j in range(self.k_phases):
             base = tuple(float(v) for v in S[:, j])
             end, steps = _adaptive(self.rhs, base, self.h, self.tol)
-            E[:, j] = end
+            runs.append((base, np.array(end), steps))
+        E = np.array([r[1] for r in runs]).T
+        cont = (E[:, :-1] - S[:, 1:]).T.ravel()
+        return np.concatenate([cont, E[:3, -1] - self.thf]), runs
+
+    def jacobian(self, x: np.ndarray, runs: list) -> np.ndarray:
+        """dR/dx by forward differences on each phase's own accepted step sequence."""
+        k = self.k_phases
+        J = np.zeros((3 + 6 * (k - 1), x.size))
+        col = 0
+        for j, (base, end, steps) in enumerate(runs):
+            rows = 6 if j < k - 1 else 3
             for i in range(3 if j == 0 else 0, 6):
                 d = FD_STEP * max(1.0, abs(base[i]))
                 plus = _replay(self.rhs, base[:i] + (base[i] + d,) + base[i + 1 :], steps)
-                minus = _replay(self.rhs, base[:i] + (base[i] - d,) + base[i + 1 :], steps)
-                dE = (np.array(plus) - np.array(minus)) / (2 * d)  # d E_j / d S_j[i]
-                rows = 6 if j < k - 1 else 3
-                J[6 * j : 6 * j + rows, col] = dE[:rows]
+                J[6 * j : 6 * j + rows, col] = ((np.array(plus) - end) / d)[:rows]
                 if j > 0:  # S_j also enters phase j-1's continuity residual as -S_j
                     J[6 * (j - 1) + i, col] -= 1.0
                 col += 1
-        cont = (E[:, :-1] - S[:, 1:]).T.ravel()
-        return np.concatenate([cont, E[:3, -1] - self.thf]), J
+        return J
 
 
 def solve_shooting(
@@ -267,20 +275,20 @@ def solve_shooting(
     cond, message, converged, it = math.nan, "", False, 0
     with np.errstate(all="ignore"):
         try:
-            R, J = sh.residual_and_jacobian(x)
+            R, runs = sh.residual(x)
             for it in range(1, max_iter + 1):
+                J = sh.jacobian(x, runs)
                 cond = float(np.linalg.cond(J))
                 if not np.isfinite(cond) or cond > SINGULAR_COND:
                     message = f"singular Newton matrix (cond {cond:.3g}) at iteration {it}"
                     break
                 dx = np.linalg.solve(J, -R)
-                norm0, lam = float(np.linalg.norm(R)), 1.0
-                # Backtracking on |R|_2 keeps Newton from leaping to another branch. A trial
-                # costs one batch integration either way (the step count, not the column
-                # count, sets the cost), so R and J are evaluated together.
-                for _ in range(25):
+                norm0 = float(np.linalg.norm(R))
+                lam = min(1.0, MAX_STEP / max(float(np.max(np.abs(dx))), 1e-300))
+                # Backtracking on |R|_2 keeps Newton from leaping to another branch.
+                for _ in range(LINE_SEARCH):
                     try:
-                        R_try, J_try = sh.residual_and_jacobian(x + lam * dx)
+                        R_try, runs_try = sh.residual(x + lam * dx)
                         ok = bool(np.all(np.isfinite(R_try)) and np.linalg.norm(R_try) < norm0)
                     except RuntimeError:
                         ok = False
@@ -290,10 +298,10 @@ def solve_shooting(
                 else:
                     message = f"line search failed at iteration {it}"
                     break
-                x, R, J = x + lam * dx, R_try, J_try
+                x, R, runs = x + lam * dx, R_try, runs_try
                 if float(np.max(np.abs(R))) <= tol:
                     converged = True
-                    cond = float(np.linalg.cond(J))
+                    cond = float(np.linalg.cond(sh.jacobian(x, runs)))
                     message = f"converged: max residual {np.max(np.abs(R)):.3g} after {it} steps"
                     break
             else:
@@ -341,7 +349,7 @@ def dense_phases(prob: BvpProblem, p: arm3.ArmParameters, S: np.ndarray, model: 
             continue
         offset = 0 if t[sel[0]] <= edges[j] else 1  # is the phase start itself a grid time?
         t_out = [float(edges[j])] + [float(v) for v in t[sel[offset == 0 :]]]
-        traj = arm3.simulate(p, tuple(S[:, j]), t_out, model=model)
+        traj = arm3.simulate(p, tuple(S[:, j]), t_out, model=model, tol=DENSE_TOL)
         for m, gi in enumerate(sel):
             if m + offset < len(traj.y):  # a failed phase leaves the rest NaN
                 y[:, gi] = traj.y[m + offset]

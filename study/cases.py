@@ -8,9 +8,9 @@ from __future__ import annotations
 import math
 from importlib import metadata
 
+import arm3
 import numpy as np
 
-import arm3
 from study.bvp import BvpProblem
 from study.config import BvpCase, Guess, IvpCase
 

@@ -20,9 +20,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 import arm3
+import yaml
 
 
 class ParamsError(ValueError):

@@ -12,9 +12,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import arm3
 import numpy as np
 
-import arm3
 from study.cases import STATE_NAMES, energy_drift, ivp_grid, ivp_y0, mass_matrix_stats
 from study.config import IvpCase, Ode45Settings
 

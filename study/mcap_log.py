@@ -22,6 +22,7 @@ import json
 import math
 from pathlib import Path
 
+import arm3
 import foxglove
 import numpy as np
 from foxglove.channels import FrameTransformsChannel, SceneUpdateChannel
@@ -41,7 +42,6 @@ from foxglove.messages import (
     Vector3,
 )
 
-import arm3
 from study.io import atomic_path
 
 STATE_FIELDS = (

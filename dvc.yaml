@@ -1,0 +1,101 @@
+# The study. `make repro` validates params.yaml (study.check_params) and runs `dvc repro`.
+# Every stage depends on the model package fmu_src/arm3 and on its own script.
+stages:
+  fmu:
+    cmd: python -m study.build_fmu --out data/fmu/Arm3.fmu
+    deps:
+      - fmu_src
+      - study/build_fmu.py
+      - study/fmu_xml.py
+    outs:
+      - data/fmu/Arm3.fmu
+
+  ivp:
+    cmd: >-
+      python -m study.stage_ivp params.yaml --fmu data/fmu/Arm3.fmu
+      --table data/tables/ivp.parquet --traj data/tables/ivp_trajectories.parquet
+      --mcap data/mcap/ivp --plots data/plots/ivp --metrics data/metrics/ivp.json
+    deps:
+      - fmu_src/arm3
+      - data/fmu/Arm3.fmu
+      - study/stage_ivp.py
+      - study/ivp.py
+      - study/cases.py
+      - study/config.py
+      - study/io.py
+      - study/mcap_log.py
+      - study/fmu_run.py
+    params:
+      - study
+      - body
+      - ivp
+    outs:
+      - data/tables/ivp.parquet
+      - data/tables/ivp_trajectories.parquet
+      - data/mcap/ivp
+      - data/plots/ivp:
+          cache: false
+    metrics:
+      - data/metrics/ivp.json:
+          cache: false
+
+  bvp:
+    cmd: >-
+      python -m study.stage_bvp params.yaml --fmu data/fmu/Arm3.fmu
+      --table data/tables/bvp.parquet --traj data/tables/bvp_trajectories.parquet
+      --mcap data/mcap/bvp --metrics data/metrics/bvp.json
+    deps:
+      - fmu_src/arm3
+      - data/fmu/Arm3.fmu
+      - study/stage_bvp.py
+      - study/bvp.py
+      - study/cases.py
+      - study/config.py
+      - study/io.py
+      - study/mcap_log.py
+      - study/fmu_run.py
+    params:
+      - study
+      - body
+      - bvp
+    outs:
+      - data/tables/bvp.parquet
+      - data/tables/bvp_trajectories.parquet
+      - data/mcap/bvp
+    metrics:
+      - data/metrics/bvp.json:
+          cache: false
+
+  report:
+    cmd: >-
+      python -m study.stage_report params.yaml
+      --ivp data/tables/ivp.parquet --ivp-traj data/tables/ivp_trajectories.parquet
+      --bvp data/tables/bvp.parquet --bvp-traj data/tables/bvp_trajectories.parquet
+      --out data/report
+    deps:
+      - fmu_src/arm3
+      - study/stage_report.py
+      - study/report.py
+      - study/figures.py
+      - study/config.py
+      - study/io.py
+      - data/tables/ivp.parquet
+      - data/tables/ivp_trajectories.parquet
+      - data/tables/bvp.parquet
+      - data/tables/bvp_trajectories.parquet
+    params:
+      - study
+      - body
+      - report
+    outs:
+      - data/report
+
+plots:
+  - Table I trajectories (FMU, corrected model):
+      template: linear
+      x: t
+      y:
+        data/plots/ivp/I-1_upright.csv: [theta1, theta2, theta3]
+        data/plots/ivp/I-2_upright.csv: [theta1, theta2, theta3]
+        data/plots/ivp/I-3_upright.csv: [theta1, theta2, theta3]
+        data/plots/ivp/I-4_upright.csv: [theta1, theta2, theta3]

@@ -1,0 +1,255 @@
+"""REPORT.md: replication tables (paper outcome beside ours), derivation check, orientation
+finding, and the evidence behind each difference. Pure functions of the stage tables."""
+
+from __future__ import annotations
+
+import math
+
+import arm3
+import numpy as np
+import pandas as pd
+
+
+def _f(v, fmt=".3g") -> str:
+    return "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, fmt)
+
+
+def _md_table(df: pd.DataFrame) -> str:
+    cols = list(df.columns)
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for _, r in df.iterrows():
+        lines.append("| " + " | ".join(str(r[c]) for c in cols) + " |")
+    return "\n".join(lines)
+
+
+def derivation_check(p: arm3.ArmParameters) -> str:
+    """Printed against corrected coefficients (from the library), naming the misprint."""
+    kc, kp = arm3.coefficients(p, "corrected"), arm3.coefficients(p, "printed")
+    differ = [n for n in kc.__slots__ if not math.isclose(getattr(kc, n), getattr(kp, n))]
+    rows = [
+        f"| {n} | {_f(getattr(kc, n), '.6g')} | {_f(getattr(kp, n), '.6g')} |" for n in kc.__slots__
+    ]
+    q = (0.3, -0.2, 0.5)
+    u = (1.0, -0.5, 2.0)
+    a_c = arm3.accelerations(q, u, (0, 0, 0), p, "corrected")
+    a_p = arm3.accelerations(q, u, (0, 0, 0), p, "printed")
+    return "\n".join(
+        [
+            "## Derivation check: printed against corrected equations",
+            "",
+            "The library derives M(q) q'' = F(q, q') from the energies of eqs 7-14 (checked "
+            "against a sympy derivation in `tests/test_derivation.py`). Its coefficients, "
+            "evaluated at the paper's parameters, against eqs 16-18 as printed:",
+            "",
+            "| coefficient | corrected | printed |",
+            "|---|---|---|",
+            *rows,
+            "",
+            f"Coefficients that differ: **{', '.join(differ) or 'none'}**. That is M22, the "
+            "theta2'' coefficient of eq 17: printed `m2 L1^2` "
+            f"= {p.m2 * p.L1**2:.6g} kg m^2, derived `m2 z2^2 + m3 L2^2` "
+            f"= {p.m2 * p.z2**2 + p.m3 * p.L2**2:.6g} kg m^2. Every other coefficient agrees. "
+            f"At q = {q} rad, q' = {u} rad/s the two models give q'' = "
+            f"{tuple(round(v, 4) for v in a_c)} (corrected) and "
+            f"{tuple(round(v, 4) for v in a_p)} rad/s^2 (printed).",
+            "",
+        ]
+    )
+
+
+def orientation(p: arm3.ArmParameters, ivp: pd.DataFrame) -> str:
+    """The paper's theta = 0 is upright (y = +cos theta, P = +g m y)."""
+    up = p.replace(convention="upright")
+    hang = p.replace(convention="hanging")
+    P_up = arm3.potential_energy((0.0, 0.0, 0.0), up)
+    P_hang = arm3.potential_energy((0.0, 0.0, 0.0), hang)
+    fmu = ivp[(ivp.model == "corrected") & (ivp.solver.isin(["fmu", "dopri5"]))]
+    lines = []
+    for case, g in fmu.groupby("case", sort=True):
+        w = {r.convention: r.max_abs_omega for r in g.itertuples()}
+        lines.append(f"| {case} | {_f(w.get('upright'), '.4g')} | {_f(w.get('hanging'), '.4g')} |")
+    return "\n".join(
+        [
+            "## Orientation: the paper's theta = 0 points the arm straight up",
+            "",
+            "Eqs 9-10 put the mass points at y_i = ... + z_i cos(theta_i) and eq 8 takes "
+            "P = g sum m_i y_i, so y grows with cos theta: theta = 0 is the top of the circle "
+            f"and P(0) = {P_up:.4g} J is the potential maximum (hanging convention: "
+            f"{P_hang:.4g} J, the minimum). Table I's initial states therefore start an inverted "
+            "triple pendulum at its unstable equilibrium: it falls over and whips. Max |omega| "
+            "[rad/s] of the corrected model:",
+            "",
+            "| case | upright (paper) | hanging |",
+            "|---|---|---|",
+            *lines,
+            "",
+        ]
+    )
+
+
+def ivp_section(ivp: pd.DataFrame, cases) -> str:
+    """Table I replication and the ode45 question."""
+    rows = []
+    for c in cases:
+        g = ivp[ivp.case == c.case]
+
+        def pick(model, conv, solver, g=g):
+            m = g[(g.model == model) & (g.convention == conv) & (g.solver == solver)]
+            return m.iloc[0] if len(m) else None
+
+        main = pick("corrected", "upright", "fmu")
+        if main is None:
+            main = pick("corrected", "upright", "dopri5")
+        o45 = pick("corrected", "upright", "ode45_like")
+        o45p = pick("printed", "upright", "ode45_like")
+        rk = pick("corrected", "upright", "scipy_rk45")
+
+        def status(r):
+            if r is None:
+                return "—"
+            return f"{r.status} (t_end {r.t_end:.3g} s)" + (
+                f": {r.message[:60]}" if r.message else ""
+            )
+
+        rows.append(
+            {
+                "case": c.case,
+                "grid": f"linspace({c.t0:g}, {c.tf:g}, {c.n})",
+                "omega0 [rad/s]": ", ".join(f"{v:g}" for v in c.omega0),
+                "paper": c.paper or "—",
+                "ours: FMU (corrected, upright)": status(main),
+                "max abs omega [rad/s]": _f(
+                    main.max_abs_omega if main is not None else None, ".4g"
+                ),
+                "energy drift (FMU)": _f(main.energy_drift if main is not None else None),
+                "ode45-like DOPRI5 corrected / printed": f"{status(o45)} / {status(o45p)}",
+                "scipy RK45": status(rk),
+            }
+        )
+    failed = ivp[ivp.status != "ok"]
+    fail_txt = (
+        "No run failed."
+        if failed.empty
+        else f"{len(failed)} runs failed: "
+        + "; ".join(f"{r.case} {r.model} {r.solver}: {r.message}" for r in failed.itertuples())
+    )
+    return "\n".join(
+        [
+            "## Table I: initial-value problems",
+            "",
+            _md_table(pd.DataFrame(rows)),
+            "",
+            "All runs (both conventions, both models, every solver) are in "
+            "`data/tables/ivp.parquet`. " + fail_txt,
+            "",
+            "**Did an ode45-like solver fail at the default tolerances?** Our ode45 analogue "
+            "(DOPRI5 at rtol 1e-3, atol 1e-6, minimum step 16 eps |t| as in MATLAB) and scipy's "
+            "RK45 at the same tolerances both reach t = 1 s on I-2 and I-4, with the corrected "
+            "and with the printed equations. The paper's '*Unable to meet integration "
+            "tolerances' is therefore **not reproduced**: the right-hand side is smooth and "
+            "bounded (M(q) is never singular, below), so no step-size collapse is forced by the "
+            "model. The failure more likely came from the paper's own code (a typo beyond the "
+            "printed one, or a different integrator setting), which we cannot inspect.",
+            "",
+        ]
+    )
+
+
+def bvp_section(bvp: pd.DataFrame, cases) -> str:
+    """Table II replication, solver comparison, guess dependence, singularity evidence."""
+    rows = []
+    for c in cases:
+        g = bvp[(bvp.case == c.case) & (bvp.guess == "paper")]
+        cells = {}
+        for r in g.itertuples():
+            key = r.method if r.method != "multiple_shooting" else f"multiple k={r.phases}"
+            ok = "yes" if r.converged else "no"
+            cells[key] = f"{ok}, defect {_f(r.defect)}"
+        col = g[g.method == "collocation"]
+        w0 = (
+            ", ".join(f"{v:.4g}" for v in col.iloc[0][["omega1_0", "omega2_0", "omega3_0"]])
+            if len(col)
+            else "—"
+        )
+        rows.append(
+            {
+                "case": c.case,
+                "tf [s]": f"{c.tf:g}",
+                "thetaf [rad]": ", ".join(f"{v:.4g}" for v in c.thetaf),
+                "paper": c.paper or "—",
+                **cells,
+                "collocation omega(0) [rad/s]": w0,
+            }
+        )
+    guess = bvp[bvp.method == "collocation"]
+    grows = []
+    for c in cases:
+        g = guess[(guess.case == c.case) & guess.converged]
+        branches = {
+            tuple(np.round(r[["omega1_0", "omega2_0", "omega3_0"]].astype(float), 3))
+            for _, r in g.iterrows()
+        }
+        grows.append(
+            {
+                "case": c.case,
+                "guesses converged": f"{len(g)} of {int((guess.case == c.case).sum())}",
+                "distinct omega(0) [rad/s] (3 d.p.)": "; ".join(str(b) for b in sorted(branches))
+                or "—",
+            }
+        )
+    shoot = bvp[bvp.method != "collocation"]
+    conv = bvp[bvp.converged]
+    return "\n".join(
+        [
+            "## Table II: two-point boundary-value problems",
+            "",
+            "Collocation is `scipy.integrate.solve_bvp` (the bvp4c algorithm) at tol "
+            f"{_f(bvp[bvp.method == 'collocation'].tol.max())} with max_nodes "
+            f"{int(bvp[bvp.method == 'collocation'].limit.max())}; shooting is damped Newton on "
+            f"DOPRI5 integrations, tol {_f(shoot.tol.max() if len(shoot) else None)} rad, at most "
+            f"{int(shoot.limit.max()) if len(shoot) else 0} iterations. 'defect' is the worst "
+            "continuity defect [rad or rad/s] when each phase is re-simulated through the FMU "
+            "from its initial state.",
+            "",
+            _md_table(pd.DataFrame(rows).fillna("—")),
+            "",
+            "**Does the solution depend on the guess?** Collocation from the extra constant "
+            "guesses of `params.yaml` (`bvp.guesses`):",
+            "",
+            _md_table(pd.DataFrame(grows)),
+            "",
+            "**Is a Jacobian singular?** The mass matrix cannot be: K = 1/2 q'^T M q' = "
+            "sum 1/2 m_i |v_i|^2, and for q' != 0 the first segment i with q'_i != 0 moves its "
+            "mass point at speed z_i |q'_i| > 0 (the segments before it are at rest), so K > 0 "
+            "and M is positive definite for every q whenever every z_i > 0. Measured along "
+            f"every converged BVP solution: min eig M = {_f(conv.min_eig_M.min())} kg m^2, "
+            f"max cond M = {_f(conv.max_cond_M.max())}. What does become ill-conditioned is "
+            "the shooting Jacobian d theta(tf) / d omega(0): its condition number grows with "
+            f"tf (largest measured {_f(shoot.jac_cond.max() if len(shoot) else None)}), which is "
+            "the sensitivity that makes bvp4c's collocation Jacobian numerically singular on "
+            "long horizons.",
+            "",
+        ]
+    )
+
+
+def build_report(params, ivp: pd.DataFrame, bvp: pd.DataFrame, figures: list[str]) -> str:
+    """The whole REPORT.md text."""
+    p = params.body
+    figs = "\n".join(f"![{f}]({f})" for f in figures)
+    return "\n".join(
+        [
+            "# Replication report: Al-Zu'be et al., three-segment planar arm pendulum",
+            "",
+            "Generated by `dvc repro` (stage `report`) from `data/tables/*.parquet`. Units SI.",
+            "",
+            ivp_section(ivp, params.ivp.cases),
+            bvp_section(bvp, params.bvp.cases),
+            derivation_check(p),
+            orientation(p, ivp),
+            "## Figures (paper Figs 2-7)",
+            "",
+            figs,
+            "",
+        ]
+    )
