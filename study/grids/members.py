@@ -1,10 +1,10 @@
 """Build the members of grids 1-3 from the validated settings, deterministically.
 
 Each (grid, case, convention) group draws from its own ``numpy.random.Generator`` seeded
-with ``[seed, grid number, case index, convention index]``, so a member's inputs do not
-depend on which other groups or cases are enabled, nor on chunking. Every random input
-(direction components, parameter factors) is also written to the member table, so any
-member can be re-run on its own (``study.grids.member``).
+with ``[seed, grid number, table, row, convention]`` (from the case id ``I-<row>``), so a
+member's inputs do not depend on which other groups or cases are enabled, nor on chunking.
+Every random input (direction components, parameter factors) is also written to the
+member table, so any member can be re-run on its own.
 """
 
 from __future__ import annotations
@@ -47,8 +47,11 @@ def cases_from_params(params, ids: tuple[str, ...]) -> list[Case]:
     return out
 
 
-def _rng(seed: int, grid: str, ci: int, vi: int) -> np.random.Generator:
-    return np.random.default_rng([seed, GRID_NUMBER[grid], ci, vi])
+def _rng(seed: int, grid: str, case: str, convention: str) -> np.random.Generator:
+    # Keyed by the case id and convention themselves, not their positions in the lists.
+    table, row = case.split("-")
+    key = [seed, GRID_NUMBER[grid], len(table), int(row), ("upright", "hanging").index(convention)]
+    return np.random.default_rng(key)
 
 
 def _groups(cases: list[Case], body: arm3.ArmParameters, conventions: tuple[str, ...]):
@@ -93,8 +96,8 @@ def initial_grid(s: GridsSettings, cases: list[Case], body: arm3.ArmParameters) 
     cols = {k: [] for k in ("case", "convention", "delta", "direction")}
     cols.update({f"d{i}": [] for i in range(1, 7)})
     y0, ks, ref, delta = [], [], [], []
-    for ci, case, vi, conv, p, r in _groups(cases, body, s.conventions):
-        d = _rng(s.seed, "initial", ci, vi).standard_normal((g.directions, 6))
+    for _, case, _, conv, p, r in _groups(cases, body, s.conventions):
+        d = _rng(s.seed, "initial", case.case, conv).standard_normal((g.directions, 6))
         d /= np.linalg.norm(d, axis=1, keepdims=True)
         k = coefficients(p)
         for dl in g.deltas.values():
@@ -149,8 +152,8 @@ def body_grid(s: GridsSettings, cases: list[Case], body: arm3.ArmParameters) -> 
     cols = {k: [] for k in ("case", "convention", "rel", "sample")}
     cols.update({f"f_{f}": [] for f in g.fields})
     y0, ks, ref, delta = [], [], [], []
-    for ci, case, vi, conv, p, r in _groups(cases, body, s.conventions):
-        rng = _rng(s.seed, "body", ci, vi)
+    for _, case, _, conv, p, r in _groups(cases, body, s.conventions):
+        rng = _rng(s.seed, "body", case.case, conv)
         for rel in g.rel:
             u = rng.uniform(-1.0, 1.0, size=(g.samples, len(g.fields)))
             for j in range(g.samples):

@@ -1,0 +1,173 @@
+"""Grid engine: config validation, chunk/executor independence (real Dask LocalCluster),
+linear-response cross-check against the variational Phi, FMU sample agreement."""
+
+from __future__ import annotations
+
+import copy
+
+import arm3
+import numpy as np
+import pandas as pd
+import pytest
+
+from study.config import ParamsError
+from study.grids import compute, engine, members
+from study.grids.config import validate_grids
+from study.grids.executors import run_tasks
+
+SMALL = {
+    "seed": 7,
+    "chunk": 13,
+    "ftle_horizons": [0.1, 0.2],
+    "fmu_sample": 3,
+    "fmu_horizon": 0.2,
+    "initial": {"horizon": 0.2, "deltas": {"min": 1e-9, "max": 1e-3, "count": 3}, "directions": 4},
+    "torque": {
+        "horizon": 0.2,
+        "amplitudes": {"min": 1e-3, "max": 1e-1, "count": 2},
+        "joints": [1, 3],
+        "pulse_start": 0.05,
+        "pulse_width": 0.05,
+    },
+    "body": {"horizon": 0.2, "rel": [0.02], "samples": 3},
+    "bvp": {"cases": ["II-1"], "tf": [0.1]},
+}
+CASES = [
+    members.Case("I-1", 0.1, (0.0, 0.0, 0.0, 1.0, 1.0, 1.0)),
+    members.Case("I-3", 0.1, (0.0, 0.0, 0.0, 0.1, 0.1, 0.1)),
+]
+
+
+@pytest.fixture(scope="module")
+def small():
+    return validate_grids(copy.deepcopy(SMALL), "grids")
+
+
+@pytest.fixture(scope="module")
+def local_results(small):
+    return compute.run_grids(small, CASES, arm3.ArmParameters(), workers=1)
+
+
+def _set(raw, dotted, value):
+    keys = dotted.split(".")
+    for k in keys[:-1]:
+        raw = raw[k]
+    if value is KeyError:
+        del raw[keys[-1]]
+    else:
+        raw[keys[-1]] = value
+
+
+@pytest.mark.parametrize(
+    "key,value,path",
+    [
+        ("bogus", 1, "grids.bogus"),
+        ("initial.deltas.count", 0, "grids.initial.deltas.count"),
+        ("initial.deltas.min", -1e-3, "grids.initial.deltas.min"),
+        ("initial.directions", KeyError, "grids.initial.directions"),
+        ("torque.joints", [1, 4], "grids.torque.joints[1]"),
+        ("torque.kinds", ["ramp"], "grids.torque.kinds[0]"),
+        ("torque.pulse_width", 0.5, "grids.torque.pulse_width"),
+        ("body.rel", [0.02, 0.6], "grids.body.rel[1]"),
+        ("body.fields", ["m9"], "grids.body.fields[0]"),
+        ("executor", "mpi", "grids.executor"),
+        ("cases", ["I-1", "II-1"], "grids.cases[1]"),
+        ("bvp.cases", ["I-1"], "grids.bvp.cases[0]"),
+        ("bvp.phases", [1, 0], "grids.bvp.phases[1]"),
+        ("ftle_horizons", [0.1, 9.0], "grids.ftle_horizons[1]"),
+        ("initial.horizon", 0.205, "grids.initial.horizon"),
+    ],
+)
+def test_bad_grid_settings_name_the_key(key, value, path):
+    raw = copy.deepcopy(SMALL)
+    _set(raw, key, value)
+    with pytest.raises(ParamsError) as err:
+        validate_grids(raw, "grids")
+    assert err.value.path == path, str(err.value)
+
+
+def test_sizes_and_deterministic_inputs(small):
+    body = arm3.ArmParameters()
+    ms = members.initial_grid(small, CASES, body)
+    assert ms.size == 2 * 2 * 3 * 4
+    again = members.initial_grid(small, CASES, body)
+    np.testing.assert_array_equal(ms.y0, again.y0)
+    # A group's directions do not depend on which other cases are enabled.
+    only_i3 = members.initial_grid(small, CASES[1:], body)
+    np.testing.assert_array_equal(only_i3.y0, ms.y0[:, ms.size // 2 :])
+    d = np.stack([ms.columns[f"d{i}"] for i in range(1, 7)])
+    np.testing.assert_allclose(np.linalg.norm(d, axis=0), 1.0, rtol=1e-15)
+    np.testing.assert_allclose(ms.y0 - ms.ref_y0[:, ms.ref], ms.delta * d, rtol=1e-6, atol=1e-15)
+    assert members.torque_grid(small, CASES, body).size == 2 * 2 * 2 * 2 * 2 * 2
+
+
+def test_results_do_not_depend_on_chunking(small):
+    ms = members.torque_grid(small, CASES, arm3.ArmParameters())
+    out = []
+    for chunk in (5, 1000):
+        tasks = engine.chunk_tasks(
+            ms,
+            chunk=chunk,
+            dt=small.dt,
+            interval=small.output_interval,
+            horizons=(0.1, 0.2),
+            curve_interval=0.05,
+            threshold=0.1,
+        )
+        out.append(engine.merge(run_tasks(engine.run_task, tasks, workers=1)))
+    for k in ("final", "dev", "dtheta", "t_exceed", "curve"):
+        np.testing.assert_array_equal(out[0][k], out[1][k])
+
+
+def test_dask_local_cluster_equals_local_executor(small, local_results):
+    dask = compute.run_grids(small, CASES, arm3.ArmParameters(), executor="dask", workers=2)
+    for g, df in local_results.tables.items():
+        pd.testing.assert_frame_equal(df, dask.tables[g], check_exact=True)
+    pd.testing.assert_frame_equal(local_results.ftle, dask.ftle, check_exact=True)
+    pd.testing.assert_frame_equal(local_results.curves, dask.curves, check_exact=True)
+
+
+def test_tiny_perturbations_grow_as_the_variational_phi_predicts(local_results):
+    df = local_results.tables["initial"]
+    tiny = df[df["delta"] == df["delta"].min()]
+    for T in ("0.1s", "0.2s"):
+        ratio = tiny[f"growth_{T}"] / tiny[f"growth_lin_{T}"]
+        np.testing.assert_allclose(ratio, 1.0, rtol=1e-4)
+    f = local_results.ftle
+    # |Phi d| <= sigma_max for unit d, and random directions reach a good fraction of it.
+    assert np.all(f["grid_growth_ratio"] <= 1.0 + 1e-6)
+    assert np.all(f["grid_growth_ratio"] > 0.2)
+    np.testing.assert_allclose(f["ftle"], np.log(f["sigma_max"]) / f["T"], rtol=1e-14)
+    up = f[f["convention"] == "upright"]["ftle"].to_numpy()
+    hang = f[f["convention"] == "hanging"]["ftle"].to_numpy()
+    assert np.all(up > hang)
+
+
+def test_deviation_is_zero_for_zero_torque_sign_and_reference_columns(small):
+    ms = members.torque_grid(small, CASES, arm3.ArmParameters())
+    task = engine.chunk_tasks(
+        ms, chunk=8, dt=1e-3, interval=0.01, horizons=(0.2,), curve_interval=0.05, threshold=0.1
+    )[0]
+    Y, steps = engine.integrate(task)
+    assert steps == 200
+    # Reference columns carry no torque, so they equal a direct unforced batch run.
+    ref = arm3.batch.rk4(
+        arm3.batch.batch_coefficients([arm3.ArmParameters()]),
+        ms.ref_y0[:, :1],
+        task.t_out,
+        dt=1e-3,
+    ).y
+    np.testing.assert_allclose(Y[:, :, task.n : task.n + 1], ref, rtol=0, atol=1e-14)
+
+
+@pytest.mark.slow
+def test_fmu_sample_agrees_with_batch_dopri5(small, local_results, tmp_path_factory):
+    from study.build_fmu import build_fmu
+    from study.grids.stage import fmu_checks
+
+    fmu = build_fmu(tmp_path_factory.mktemp("fmu") / "Arm3.fmu")
+    checks = fmu_checks(small, local_results, arm3.ArmParameters(), fmu, 2)
+    assert len(checks) == 3 * 3
+    assert (checks["fmu_status"] == "ok").all(), checks["fmu_message"].tolist()
+    assert checks["max_abs_diff"].max() < 1e-8
+    assert checks["agree"].all()
