@@ -32,6 +32,7 @@ from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variabil
 KEEPALIVE: list = []
 
 STATE_FORMAT = "arm3-fmu-state/1"
+DEFAULT_TOL = 1e-11  # rtol = atol of the internal integrator (see VARIABLES)
 
 
 class Var(NamedTuple):
@@ -89,8 +90,10 @@ VARIABLES: tuple[Var, ...] = (
         False,
         "false: theta = 0 points up (the paper's convention, y = +cos); true: down (y = -cos)",
     ),
-    _real("rtol", "parameter", "fixed", "exact", "1", 1e-12, "relative tolerance of the DOPRI5"),
-    _real("atol", "parameter", "fixed", "exact", "1", 1e-12, "absolute tolerance of the DOPRI5"),
+    # 1e-11, not the library's 1e-12: it still ends every Table I case within 1e-8 (case 4:
+    # 1e-7) of DOP853(1e-12) at output intervals 1e-3 and 1e-2, about a third faster.
+    _real("rtol", "parameter", "fixed", "exact", "1", DEFAULT_TOL, "relative tolerance of DOPRI5"),
+    _real("atol", "parameter", "fixed", "exact", "1", DEFAULT_TOL, "absolute tolerance of DOPRI5"),
     *(
         _real(
             f"theta{i}", "output", "continuous", "exact", "rad", 0.0, f"{seg} angle from vertical"

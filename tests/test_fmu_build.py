@@ -24,6 +24,10 @@ pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "fmu_src"))  # for the slave's variable table
+import arm3_fmu_slave  # noqa: E402
+
+# The FMU's default integrator settings, for library runs that must match it.
+FMU_TOL = arm3.Tolerances(rtol=arm3_fmu_slave.DEFAULT_TOL, atol=arm3_fmu_slave.DEFAULT_TOL)
 
 
 @pytest.fixture(scope="session")
@@ -254,7 +258,7 @@ def test_fmu_runs_without_the_project(arm3_fmu, tmp_path):
     assert "resources" in Path(got["arm3_file"]).parts
     assert not Path(got["arm3_file"]).is_relative_to(ROOT)
     p = arm3.ArmParameters(m3=0.7, convention="hanging")
-    ref = arm3.simulate(p, (0, 0, 0, 0.5, 1, 1), [k * 1e-2 for k in range(11)])
+    ref = arm3.simulate(p, (0, 0, 0, 0.5, 1, 1), [k * 1e-2 for k in range(11)], tol=FMU_TOL)
     # The same library: equal up to the last-ulp difference in fmpy's communication times.
     assert got["final"] == pytest.approx(list(ref.y[-1]), rel=1e-12, abs=1e-12)
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import arm3
 import numpy as np
 import pytest
-from test_fmu_build import arm3_fmu  # noqa: F401  (session fixture)
+from test_fmu_build import FMU_TOL, arm3_fmu  # noqa: F401  (session fixture)
 
 from study.fmu_run import output_grid, run_fmu
 
@@ -84,7 +84,7 @@ def test_run_fmu_with_torque_matches_simulate(arm3_fmu):  # noqa: F811
     assert r.status == "ok" and r.message == "" and r.wall_s > 0
     assert sorted(r.values) == ["omega3", "theta1", "work"]
     p = arm3.ArmParameters(c1=0.02)
-    ref = arm3.simulate(p, (0, 0, 0, 1, 0.5, 1), list(r.t), tau=torque)
+    ref = arm3.simulate(p, (0, 0, 0, 1, 0.5, 1), list(r.t), tau=torque, tol=FMU_TOL)
     y = np.array(ref.y)
     assert r.values["theta1"] == pytest.approx(y[:, 0], rel=1e-12, abs=1e-13)
     assert r.values["omega3"] == pytest.approx(y[:, 5], rel=1e-12, abs=1e-13)

@@ -9,7 +9,7 @@ import json
 import arm3
 import numpy as np
 import pytest
-from test_fmu_build import Slave, arm3_fmu  # noqa: F401  (session fixture)
+from test_fmu_build import FMU_TOL, Slave, arm3_fmu  # noqa: F401  (session fixture)
 
 pytestmark = pytest.mark.slow
 H = 1e-3
@@ -115,8 +115,8 @@ def test_two_instances_stay_independent(arm3_fmu):  # noqa: F811
     for k in range(n):  # interleaved
         assert a.step(k * H, H) == 0 and b.step(k * H, H) == 0
     grid = [k * H for k in range(n + 1)]
-    ra = arm3.simulate(pa, (0, 0, 0, 1, 1, 1), grid)
-    rb = arm3.simulate(pb, (0, 0, 0, 1, 1, -1), grid)
+    ra = arm3.simulate(pa, (0, 0, 0, 1, 1, 1), grid, tol=FMU_TOL)
+    rb = arm3.simulate(pb, (0, 0, 0, 1, 1, -1), grid, tol=FMU_TOL)
     states = ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3")
     # Equal to the library up to ulps of t_end = t + h versus the grid's (k + 1) h.
     assert a.get(*states) == pytest.approx(ra.y[-1], rel=1e-12, abs=1e-14)

@@ -76,6 +76,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fmu", type=Path, default=ROOT / "data" / "fmu" / "Arm3.fmu")
     ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument(
+        "--also-tol", type=float, nargs="*", default=[1e-11], help="extra FMU rtol=atol to time"
+    )
     args = ap.parse_args(argv)
     fmu = args.fmu
     if not fmu.exists():
@@ -107,25 +110,45 @@ def main(argv=None) -> int:
         return float(np.max(np.abs(np.asarray(y) - ref)))
 
     r = args.repeats
-    t_fmu, res = median_time(lambda: simulate_fmu(str(fmu), output_interval=h), r)
-    y_fmu = np.column_stack([res[s] for s in STATES])
     f_np = numpy_rhs(p)
-    t_sci, sol = median_time(
-        lambda: solve_ivp(
-            f_np, (0.0, tf), y0, method="DOP853", rtol=1e-10, atol=1e-10, t_eval=grid
-        ),
-        r,
-    )
-    print("Table I case 2, 0..1 s, output_interval 1e-3 s (medians of %d runs)" % r)
-    print(
-        f"  simulate_fmu(Arm3.fmu), default tol : {t_fmu * 1e3:8.1f} ms   "
-        f"max error {err(y_fmu):.2e}   {t_fmu / n * 1e6:6.1f} us/doStep"
-    )
+    tols = [None, *args.also_tol]
+
+    def fmu_run(tol):
+        sv = {} if tol is None else {"rtol": tol, "atol": tol}
+        return simulate_fmu(str(fmu), output_interval=h, start_values=sv)
+
+    def scipy_run():
+        return solve_ivp(f_np, (0.0, tf), y0, method="DOP853", rtol=1e-10, atol=1e-10, t_eval=grid)
+
+    # Interleaved, so that load from other processes hits both sides alike.
+    times = {tol: [] for tol in tols}
+    times["scipy"] = []
+    results = {}
+    for _ in range(r):
+        for tol in tols:
+            t0 = time.perf_counter()
+            results[tol] = fmu_run(tol)
+            times[tol].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        sol = scipy_run()
+        times["scipy"].append(time.perf_counter() - t0)
+    t_sci = statistics.median(times["scipy"])
+    print("Table I case 2, 0..1 s, output_interval 1e-3 s (medians of %d interleaved runs)" % r)
     print(
         f"  solve_ivp DOP853 1e-10, numpy RHS   : {t_sci * 1e3:8.1f} ms   "
         f"max error {err(sol.y.T):.2e}   ({sol.nfev} RHS calls)"
     )
-    print(f"  ratio FMU / scipy                   : {t_fmu / t_sci:8.2f}   (target <= 1.0)")
+    for tol in tols:
+        t_fmu = statistics.median(times[tol])
+        y_fmu = np.column_stack([results[tol][s] for s in STATES])
+        label = "default tol" if tol is None else f"rtol=atol={tol:.0e}"
+        ratios = [a / b for a, b in zip(times[tol], times["scipy"])]
+        print(
+            f"  simulate_fmu(Arm3.fmu), {label:<12}: {t_fmu * 1e3:8.1f} ms   "
+            f"max error {err(y_fmu):.2e}   {t_fmu / n * 1e6:6.1f} us/doStep   "
+            f"ratio {t_fmu / t_sci:.2f} (median of pairs {statistics.median(ratios):.2f})"
+        )
+    print("  target: ratio <= 1.0 at default tolerances, with a smaller error than scipy's")
 
     # Where the FMU's time goes.
     md = read_model_description(str(fmu))
