@@ -133,7 +133,7 @@ def main(argv=None) -> int:
         sol = scipy_run()
         times["scipy"].append(time.perf_counter() - t0)
     t_sci = statistics.median(times["scipy"])
-    print("Table I case 2, 0..1 s, output_interval 1e-3 s (medians of %d interleaved runs)" % r)
+    print(f"Table I case 2, 0..1 s, output_interval 1e-3 s (medians of {r} interleaved runs)")
     print(
         f"  solve_ivp DOP853 1e-10, numpy RHS   : {t_sci * 1e3:8.1f} ms   "
         f"max error {err(sol.y.T):.2e}   ({sol.nfev} RHS calls)"
@@ -152,7 +152,6 @@ def main(argv=None) -> int:
 
     # Where the FMU's time goes.
     md = read_model_description(str(fmu))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
     out_vrs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
     t_unzip, unzipdir = median_time(lambda: extract(str(fmu), unzipdir=tempfile.mkdtemp()), r)
     t_pre, _ = median_time(lambda: simulate_fmu(unzipdir, output_interval=h), r)
