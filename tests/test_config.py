@@ -1,0 +1,110 @@
+"""params.yaml validation: bad input stops with the offending key path, before any output."""
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from study.config import ParamsError, load_params, validate
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def raw():
+    return yaml.safe_load((ROOT / "params.yaml").read_text())
+
+
+def test_repository_params_are_valid_and_hold_the_paper_cases(raw):
+    p = validate(raw)
+    assert [c.case for c in p.ivp.cases] == ["I-1", "I-2", "I-3", "I-4"]
+    assert [c.case for c in p.bvp.cases] == [f"II-{i}" for i in range(1, 7)]
+    ii5 = p.bvp.cases[4]
+    assert ii5.thetaf == pytest.approx((math.pi / 4, 3 * math.pi / 4, math.pi))
+    assert p.ivp.cases[1].tf == 1.0 and p.ivp.cases[1].n == 100
+    assert p.body.m2 == 1.16
+
+
+def _bad(raw, edit):
+    import copy
+
+    r = copy.deepcopy(raw)
+    edit(r)
+    with pytest.raises(ParamsError) as exc:
+        validate(r)
+    return str(exc.value)
+
+
+@pytest.mark.parametrize(
+    "edit, key",
+    [
+        (lambda r: r["ivp"].update(rtoll=1e-3), "ivp.rtoll"),
+        (lambda r: r.update(extra={}), "params.extra"),
+        (lambda r: r["ivp"]["cases"]["I-2"].update(tf=0), "ivp.cases.I-2.tf"),
+        (lambda r: r["bvp"]["cases"]["II-3"].update(tf=-1), "bvp.cases.II-3.tf"),
+        (lambda r: r["ivp"]["cases"]["I-1"].update(n=1), "ivp.cases.I-1.n"),
+        (lambda r: r["ivp"]["cases"].update({"III-1": {"tf": 1, "n": 5}}), "ivp.cases.III-1"),
+        (
+            lambda r: r["bvp"]["cases"].update({"I-9": {"tf": 1, "n": 5, "thetaf": [0, 0, 0]}}),
+            "bvp.cases.I-9",
+        ),
+        (lambda r: r["report"].update(figures={"2A": "I-9"}), "report.figures.2A"),
+        (lambda r: r["bvp"].update(phases=[4, 0]), "bvp.phases[1]"),
+        (
+            lambda r: r["bvp"]["cases"]["II-5"].update(thetaf=["pi/4", "3pie/4", 0]),
+            "bvp.cases.II-5.thetaf[1]",
+        ),
+        (lambda r: r["body"].update(m1=-1.0), "body.m1"),
+        (lambda r: r["body"].update(z1=0.5), "body.z1"),
+    ],
+)
+def test_bad_params_name_the_key(raw, edit, key):
+    assert _bad(raw, edit).startswith(key + ":")
+
+
+def test_check_params_cli_writes_nothing_and_exits_nonzero(raw, tmp_path):
+    raw["ivp"]["cases"]["I-1"]["n"] = 1
+    bad = tmp_path / "params.yaml"
+    bad.write_text(yaml.safe_dump(raw))
+    out = tmp_path / "out"
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "study.stage_ivp",
+            str(bad),
+            "--fmu",
+            "none",
+            "--table",
+            str(out / "t.parquet"),
+            "--traj",
+            str(out / "tr.parquet"),
+            "--mcap",
+            str(out / "m"),
+            "--plots",
+            str(out / "p"),
+            "--metrics",
+            str(out / "m.json"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert r.returncode != 0 and "ivp.cases.I-1.n" in r.stderr
+    assert not out.exists()
+    r = subprocess.run(
+        [sys.executable, "-m", "study.check_params", str(bad)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert r.returncode == 1 and "ivp.cases.I-1.n" in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["params.yaml"]
+
+
+def test_load_params_reports_unreadable_file(tmp_path):
+    with pytest.raises(ParamsError, match="cannot read"):
+        load_params(tmp_path / "missing.yaml")

@@ -1,0 +1,89 @@
+"""Real DVC in a temporary clone with a small params.yaml: repro, no-op repro, and two
+clean repros that are byte-identical (parquet, MCAP) with study.record_wall_time off."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+VENV_BIN = Path(sys.executable).parent
+
+pytestmark = pytest.mark.slow
+
+
+def sh(cmd, cwd):
+    env = {**os.environ, "PATH": f"{VENV_BIN}{os.pathsep}{os.environ['PATH']}", "CI": "true"}
+    r = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, f"{cmd} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+    return r.stdout + r.stderr
+
+
+def outputs(repo: Path) -> dict[str, bytes]:
+    files = sorted((repo / "data").rglob("*"))
+    return {
+        str(p.relative_to(repo)): p.read_bytes()
+        for p in files
+        if p.is_file() and (p.suffix in {".parquet", ".mcap", ".json", ".csv"})
+    }
+
+
+@pytest.fixture(scope="session")
+def clone(tmp_path_factory):
+    repo = tmp_path_factory.mktemp("pipeline") / "repo"
+    sh(["git", "clone", "-q", str(ROOT), str(repo)], cwd=repo.parent)
+    raw = yaml.safe_load((repo / "params.yaml").read_text())
+    raw["study"]["record_wall_time"] = False
+    raw["ivp"]["cases"] = {"I-1": raw["ivp"]["cases"]["I-1"]}
+    raw["bvp"]["cases"] = {"II-1": raw["bvp"]["cases"]["II-1"]}
+    raw["bvp"]["phases"] = [1]
+    raw["bvp"]["guesses"] = {}
+    for key in [k for k in raw if k not in {"study", "body", "ivp", "bvp", "report"}]:
+        del raw[key]  # other engineers' sections (grids) are not part of this test
+    (repo / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    first = sh(["dvc", "repro", "fmu", "ivp", "bvp", "report"], cwd=repo)
+    return repo, first, outputs(repo)
+
+
+def test_repro_runs_every_stage_and_writes_outputs(clone):
+    repo, log, files = clone
+    for stage in ("fmu", "ivp", "bvp", "report"):
+        assert f"Running stage '{stage}'" in log
+    assert "ivp I-1" in log and "bvp II-1" in log  # per-case progress lines
+    ivp = pd.read_parquet(repo / "data/tables/ivp.parquet")
+    bvp = pd.read_parquet(repo / "data/tables/bvp.parquet")
+    assert set(ivp.solver) >= {"fmu", "dopri5", "ode45_like"} and ivp.wall_s.isna().all()
+    fmu = ivp[ivp.solver == "fmu"]
+    assert len(fmu) == 2 and (fmu.status == "ok").all() and fmu.energy_drift.max() < 1e-8
+    assert bvp.converged.all() and bvp.defect.max() < 1e-6
+    assert (repo / "data/report/REPORT.md").read_text().count("M22") >= 1
+    metrics = sh(["dvc", "metrics", "show"], cwd=repo)
+    assert "max_energy_drift_fmu" in metrics and "max_defect_converged" in metrics
+    from test_mcap import check_mcap_against_rows
+
+    cols = {f"{n}_f": n for n in ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3")}
+    check_mcap_against_rows(repo / "data/mcap/ivp", ivp, cols)
+
+
+def test_second_repro_is_a_noop(clone):
+    repo, _, _ = clone
+    log = sh(["dvc", "repro", "fmu", "ivp", "bvp", "report"], cwd=repo)
+    assert "Running stage" not in log
+    assert "Data and pipelines are up to date" in log
+
+
+def test_clean_repro_is_byte_identical(clone):
+    repo, _, before = clone
+    shutil.rmtree(repo / "data")
+    (repo / "dvc.lock").unlink()
+    sh(["dvc", "repro", "fmu", "ivp", "bvp", "report"], cwd=repo)
+    after = outputs(repo)
+    assert sorted(after) == sorted(before)
+    differ = [k for k in before if before[k] != after[k]]
+    assert differ == []
+    assert any(k.endswith(".mcap") for k in after) and any(k.endswith(".parquet") for k in after)
