@@ -53,3 +53,47 @@ bvp:
 
 report:
   dpi: 110
+
+grids:                     # perturbation grids (issue 5); study/grids/config.py validates this
+  seed: 20240501           # numpy Generator seed; each (grid, case, convention) has its own stream
+  executor: local          # local (spawned processes) | dask
+  workers: 2
+  dask_address: null       # a Dask scheduler address; null starts a LocalCluster (executor: dask)
+  chunk: 1024              # members per task: each task is one (6, chunk) RK4 batch
+  dt: 1.0e-3               # [s] RK4 step of every member (and of the variational run)
+  output_interval: 0.01    # [s] recorded samples (deviation threshold times, curves)
+  threshold: 0.1           # [rad] max |theta_i - theta_i,ref| that counts as diverged
+  cases: [I-1, I-2, I-3, I-4]
+  conventions: [upright, hanging]
+  ftle_horizons: [0.5, 1, 2, 5]   # [s]
+  fmu_sample: 20           # members per grid re-run through Arm3.fmu
+  fmu_horizon: 1.0         # [s] horizon of those re-runs
+  fmu_tol: 1.0e-12         # FMU and batch DOPRI5 rtol = atol for the comparison
+  agree: 1.0e-8            # [rad, rad/s] required max |FMU - library| over the run
+  mcap_members: 3          # MCAP logs per (grid, case, convention): worst, median, best
+  initial:                 # grid 1: y0 + delta * d, d random unit vectors of R^6
+    horizon: 5.0
+    deltas: {min: 1.0e-10, max: 1.0e-2, count: 9}
+    directions: 64
+  torque:                  # grid 2: +-amplitude on one joint, constant or a pulse
+    horizon: 2.0
+    amplitudes: {min: 1.0e-4, max: 1.0, count: 5}   # [N m]
+    joints: [1, 2, 3]
+    kinds: [constant, pulse]
+    signs: [1, -1]
+    pulse_start: 0.0       # [s]
+    pulse_width: 0.1       # [s]
+  body:                    # grid 3: each field scaled by 1 + rel * U(-1, 1)
+    horizon: 2.0
+    fields: [m1, m2, m3, L1, L2, L3, z1, z2, z3]
+    rel: [0.01, 0.02, 0.05]
+    samples: 192
+  bvp:                     # grid 4: Table II with Tf and thetaf perturbed (study/grids/bvp_grid.py)
+    cases: [II-1, II-2, II-3, II-4, II-5, II-6]
+    tf: [0.1, 0.5, 1, 2, 3]            # [s]
+    thetaf_deltas: [0, 0.01]           # [rad] perturbation of thetaf (seeded direction)
+    phases: [1, 4, 32]                 # shooting phases (1 = single shooting; paper's remedy k > 1)
+    shooting_tf: [1, 3]                # [s] horizons that also get shooting (seconds per solve)
+    collocation_guesses: [[1, 1, 1], [0, 0, 0], [-1, -1, -1], [3, -3, 3]]  # omega [rad/s]
+    shooting_guess_omega: [1, 1, 1]
+    branch_tol: 0.05                   # [rad/s] omega(0) clustering radius

@@ -364,6 +364,10 @@ SECTIONS: dict[str, Callable[[dict, str], Any]] = {
 }
 REQUIRED = ("study", "body", "ivp", "bvp", "report")
 
+from study.grids.config import validate_grids  # noqa: E402  (the grids section, issue 5)
+
+SECTIONS["grids"] = validate_grids
+
 
 @dataclass(frozen=True)
 class Params:

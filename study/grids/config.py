@@ -73,6 +73,7 @@ class BvpGrid:
     tf: tuple[float, ...]
     thetaf_deltas: tuple[float, ...]
     phases: tuple[int, ...]
+    shooting_tf: tuple[float, ...]
     collocation_guesses: tuple[tuple[float, float, float], ...]
     shooting_guess_omega: tuple[float, float, float]
     branch_tol: float
@@ -192,6 +193,7 @@ def _bvp(raw: Any, path: str) -> BvpGrid:
         "tf",
         "thetaf_deltas",
         "phases",
+        "shooting_tf",
         "collocation_guesses",
         "shooting_guess_omega",
         "branch_tol",
@@ -216,6 +218,7 @@ def _bvp(raw: Any, path: str) -> BvpGrid:
             raw.get("thetaf_deltas", [0.0]), f"{path}.thetaf_deltas", nonneg=True
         ),
         phases=tuple(c.integer(v, f"{path}.phases[{i}]", minimum=1) for i, v in enumerate(phases)),
+        shooting_tf=_numbers(raw.get("shooting_tf", [1.0]), f"{path}.shooting_tf", positive=True),
         collocation_guesses=tuple(
             c.vector3(g, f"{path}.collocation_guesses[{i}]") for i, g in enumerate(guesses)
         ),

@@ -1,0 +1,244 @@
+"""Grid 4 and DVC stage ``grids_bvp``: Table II boundary-value problems with Tf and thetaf
+perturbed, collocation from several guesses against single and multiple shooting.
+
+    python -m study.grids.bvp_grid --params params.yaml --fmu data/fmu/Arm3.fmu \
+        --table data/tables/grids_bvp.parquet --metrics data/metrics/grids_bvp.json
+
+Problems: every distinct (theta0, thetaf) of ``grids.bvp.cases`` x ``tf`` x
+``thetaf_deltas`` (thetaf + delta * a seeded unit vector of R^3). Collocation runs every
+problem from every guess; shooting runs the unperturbed problems for every phase count
+(``phases``) at the ``shooting_tf`` horizons, because each multiple-shooting solve costs
+seconds. Each converged member is re-simulated phase by phase with the library (DOPRI5 at
+1e-12: ``defect``); a seeded sample of ``fmu_sample`` of them through the FMU
+(``fmu_defect``). Members of one problem are clustered into solution branches by omega(0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+
+from study.io import atomic_parquet, write_json
+
+from .executors import run_local, run_tasks
+
+
+@dataclass(frozen=True)
+class BvpJob:
+    """One solve: problem id, case it derives from, boundary values [rad], tf [s], method,
+    phases, constant omega guess [rad/s], solver settings and the body parameters."""
+
+    member: int
+    problem: int
+    case: str
+    theta0: tuple
+    thetaf: tuple
+    thetaf_delta: float
+    tf: float
+    method: str
+    phases: int
+    guess_omega: tuple
+    n: int
+    tol: float
+    max_nodes: int
+    max_iter: int
+    params: dict
+
+
+def _solve(job: BvpJob):
+    import arm3
+
+    from study.bvp import BvpProblem, solve_collocation, solve_shooting
+
+    p = arm3.ArmParameters(**job.params)
+    prob = BvpProblem(job.theta0, job.thetaf, 0.0, job.tf, job.n, (0.0, 0.0, 0.0), job.guess_omega)
+    if job.method == "collocation":
+        return p, solve_collocation(prob, p, tol=job.tol, max_nodes=job.max_nodes)
+    return p, solve_shooting(prob, p, phases=job.phases, tol=job.tol, max_iter=job.max_iter)
+
+
+def run_job(job: BvpJob) -> dict:
+    """Solve and verify one member with the library; returns its table row and solution."""
+    from study.stage_bvp import verify
+
+    t0 = time.perf_counter()
+    p, sol = _solve(job)
+    row = {
+        "member": job.member,
+        "problem": job.problem,
+        "case": job.case,
+        "tf": job.tf,
+        "thetaf_delta": job.thetaf_delta,
+        "thetaf1": job.thetaf[0],
+        "thetaf2": job.thetaf[1],
+        "thetaf3": job.thetaf[2],
+        "method": job.method,
+        "phases": job.phases,
+        **{f"guess_omega{i + 1}": float(w) for i, w in enumerate(job.guess_omega)},
+        "converged": bool(sol.converged),
+        "message": sol.message,
+        "omega1_0": float(sol.omega0[0]),
+        "omega2_0": float(sol.omega0[1]),
+        "omega3_0": float(sol.omega0[2]),
+        "max_abs_omega": float(np.nanmax(np.abs(sol.y[3:]))) if sol.converged else np.nan,
+        "nodes_or_iterations": int(sol.nodes_or_iterations),
+    }
+    v = {"defect_theta": np.nan, "defect_omega": np.nan, "bc_residual": np.nan}
+    if sol.converged:
+        v = verify(sol, SimpleNamespace(thetaf=job.thetaf), p, None, rtol=1e-12, atol=1e-12)
+    row["defect"] = max(v["defect_theta"], v["defect_omega"])
+    row["bc_residual"] = v["bc_residual"]
+    row["wall_s"] = time.perf_counter() - t0
+    return {"row": row, "sol": sol, "params": job.params}
+
+
+def fmu_verify(item: tuple) -> float:
+    """Phase-by-phase FMU re-simulation of a solution; worst defect [rad, rad/s]."""
+    import arm3
+
+    from study.stage_bvp import verify
+
+    fmu_path, sol, params, thetaf = item
+    p = arm3.ArmParameters(**params)
+    v = verify(sol, SimpleNamespace(thetaf=thetaf), p, fmu_path, rtol=1e-12, atol=1e-12)
+    return max(v["defect_theta"], v["defect_omega"])
+
+
+def build_jobs(params, s) -> list[BvpJob]:
+    """Every member of grid 4, in a fixed order (see the module docstring)."""
+    from study.config import ParamsError
+
+    g = s.bvp
+    table = {c.case: c for c in params.bvp.cases}
+    targets = []
+    for i, cid in enumerate(g.cases):
+        if cid not in table:
+            raise ParamsError(f"grids.bvp.cases[{i}]", f"case {cid!r} is not in bvp.cases")
+        c = table[cid]
+        key = (tuple(c.theta0), tuple(c.thetaf))
+        if key not in [k for k, _ in targets]:
+            targets.append((key, cid))
+    body = {k: v for k, v in params.body.as_dict().items()}
+    b = params.bvp
+    jobs, problem = [], 0
+    rng = np.random.default_rng([s.seed, 4])
+    for (theta0, thetaf), cid in targets:
+        for tf in g.tf:
+            for dl in g.thetaf_deltas:
+                d = rng.standard_normal(3)
+                d /= np.linalg.norm(d)
+                tgt = tuple(float(x) for x in np.asarray(thetaf) + dl * d)
+                common = dict(problem=problem, case=cid, theta0=theta0, thetaf=tgt)
+                common.update(thetaf_delta=dl, tf=tf, n=100, params=body)
+                for guess in g.collocation_guesses:
+                    jobs.append(
+                        dict(common, method="collocation", phases=1, guess_omega=guess)
+                        | dict(tol=b.collocation_tol, max_nodes=b.max_nodes, max_iter=0)
+                    )
+                if dl == 0.0 and any(abs(tf - x) < 1e-12 for x in g.shooting_tf):
+                    for k in g.phases:
+                        jobs.append(
+                            dict(common, method="shooting", phases=k)
+                            | dict(guess_omega=g.shooting_guess_omega, tol=b.shooting_tol)
+                            | dict(max_nodes=0, max_iter=b.max_iter)
+                        )
+                problem += 1
+    return [BvpJob(member=i, **j) for i, j in enumerate(jobs)]
+
+
+def branches(df: pd.DataFrame, tol: float) -> np.ndarray:
+    """Branch id per member: converged members of one problem whose omega(0) lie within
+    ``tol`` [rad/s] (max norm) of a branch's first member share its id; -1 if not converged."""
+    out = np.full(len(df), -1, dtype=np.int64)
+    w = df[["omega1_0", "omega2_0", "omega3_0"]].to_numpy()
+    for _, idx in df.groupby("problem", sort=True).groups.items():
+        centers: list[np.ndarray] = []
+        for i in np.asarray(idx):
+            if not df["converged"].iloc[i]:
+                continue
+            hit = [j for j, c in enumerate(centers) if np.max(np.abs(w[i] - c)) <= tol]
+            if hit:
+                out[i] = hit[0]
+            else:
+                centers.append(w[i])
+                out[i] = len(centers) - 1
+    return out
+
+
+def run_bvp_grid(params, s, fmu_path, *, executor=None, workers=None, address=None):
+    """Solve grid 4 and return (table, metrics)."""
+    jobs = build_jobs(params, s)
+    # Expensive shooting jobs first, so the two workers finish together.
+    order = sorted(range(len(jobs)), key=lambda i: (jobs[i].method != "shooting", -jobs[i].phases))
+    res = run_tasks(
+        run_job,
+        [jobs[i] for i in order],
+        executor=executor or s.executor,
+        workers=workers or s.workers,
+        address=address if address is not None else s.dask_address,
+        desc="grids_bvp",
+    )
+    out = [None] * len(jobs)
+    for i, r in zip(order, res):
+        out[i] = r
+    df = pd.DataFrame([r["row"] for r in out])
+    df["branch"] = branches(df, s.bvp.branch_tol)
+    ok = np.flatnonzero(df["converged"].to_numpy())
+    rng = np.random.default_rng([s.seed, 99, 4])
+    pick = np.sort(rng.choice(ok, size=min(len(ok), s.fmu_sample), replace=False))
+    items = [(str(fmu_path), out[i]["sol"], out[i]["params"], jobs[i].thetaf) for i in pick]
+    fd = run_local(fmu_verify, items, workers=workers or s.workers, desc="bvp fmu sample")
+    df["fmu_defect"] = np.nan
+    df.loc[pick, "fmu_defect"] = fd
+    if not params.study.record_wall_time:
+        df["wall_s"] = np.nan
+    m = {
+        "members": int(len(df)),
+        "converged": int(df["converged"].sum()),
+        "by_method": {
+            f"{meth}_{k}": f"{int(g['converged'].sum())}/{len(g)}"
+            for (meth, k), g in df.groupby(["method", "phases"])
+        },
+        "max_defect": float(df["defect"].max()),
+        "fmu_checked": int(len(pick)),
+        "max_fmu_defect": float(np.nanmax(fd)) if len(fd) else None,
+        "max_branches_per_problem": int(df.groupby("problem")["branch"].max().max() + 1),
+    }
+    return df, m
+
+
+def main(argv: list[str] | None = None) -> int:
+    from study.config import load_params
+
+    from .stage import grids_settings
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--fmu", required=True)
+    ap.add_argument("--table", required=True)
+    ap.add_argument("--metrics", required=True)
+    ap.add_argument("--executor", choices=("local", "dask"), default=None)
+    ap.add_argument("--address", default=None)
+    ap.add_argument("--workers", type=int, default=None)
+    a = ap.parse_args(argv)
+    params = load_params(a.params)
+    s = grids_settings(params)
+    executor = "dask" if a.address else a.executor
+    build_jobs(params, s)  # validates the case ids before anything runs
+    df, m = run_bvp_grid(params, s, a.fmu, executor=executor, workers=a.workers, address=a.address)
+    atomic_parquet(df, a.table)
+    write_json(a.metrics, m)
+    print(
+        f"grids_bvp: {m['converged']}/{m['members']} converged; {m['by_method']}", file=sys.stderr
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
