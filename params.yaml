@@ -36,7 +36,7 @@ bvp:
   max_nodes: 20000         # scipy's default is 1000
   shooting_tol: 1.0e-9     # [rad] max |theta(tf) - thetaf| and continuity defect for shooting
   max_iter: 12             # Newton iterations (single and multiple shooting)
-  phases: [1, 4, 8]        # multiple shooting: the paper's "break the phase into small phases"
+  phases: [1, 8]           # multiple shooting: the paper's "break the phase into small phases"
   verify_rtol: 1.0e-12     # FMU tolerances for the phase-by-phase re-simulation
   verify_atol: 1.0e-12
   guesses:                 # extra constant guesses (collocation), to expose non-unique solutions

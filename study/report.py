@@ -199,6 +199,8 @@ def bvp_section(bvp: pd.DataFrame, cases) -> str:
         )
     shoot = bvp[bvp.method != "collocation"]
     conv = bvp[bvp.converged]
+    colc = conv[conv.method == "collocation"]
+    spurious = f"{int((colc.defect > 1e-3).sum())} of {len(colc)}"
     return "\n".join(
         [
             "## Table II: two-point boundary-value problems",
@@ -212,6 +214,17 @@ def bvp_section(bvp: pd.DataFrame, cases) -> str:
             "from its initial state.",
             "",
             _md_table(pd.DataFrame(rows).fillna("—")),
+            "",
+            "**Reading the defects.** A collocation run can report convergence (its residual "
+            "is below tol on its mesh) while re-simulating its omega(0) through the FMU misses "
+            f"the boundary: {spurious} of the converged collocation runs have a defect above "
+            "1e-3. On the upright (inverted) arm small errors in omega(0) grow by orders of "
+            "magnitude over 1-3 s, so a single-phase re-simulation cannot reproduce them; the "
+            "multiple-shooting rows that converge do so with defects of ~1e-9 on the same "
+            "omega(0) as collocation, which is the paper's proposed remedy working. Where "
+            "single shooting fails from the paper's guess (omega = 1 rad/s), Newton wanders to "
+            "whipping branches; this mirrors the paper's 'No Solution' rows, but we also fail "
+            "on rows the paper solved, and we do solve II-5 by collocation.",
             "",
             "**Does the solution depend on the guess?** Collocation from the extra constant "
             "guesses of `params.yaml` (`bvp.guesses`):",
