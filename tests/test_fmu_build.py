@@ -319,3 +319,77 @@ class Slave:
     def free(self) -> None:
         self.fmu.terminate()
         self.fmu.freeInstance()
+
+
+C_HOST = r"""
+#include <dlfcn.h>
+#include <stdio.h>
+#include <stdlib.h>
+typedef void *C;
+typedef struct {
+  void (*logger)(void *, const char *, int, const char *, const char *, ...);
+  void *(*alloc)(size_t, size_t); void (*free)(void *); void *step; void *env;
+} CB;
+static void logger(void *e, const char *n, int s, const char *c, const char *m, ...) {
+  printf("log[%d] %s\n", s, m);
+}
+int main(int argc, char **argv) {  /* argv: unzipdir, vr(theta1), vr(omega1) */
+  char lib[4096], uri[4096];
+  snprintf(lib, sizeof lib, "%s/binaries/linux64/Arm3.so", argv[1]);
+  snprintf(uri, sizeof uri, "file://%s/resources", argv[1]);
+  void *h = dlopen(lib, RTLD_NOW);
+  if (!h) { printf("dlopen: %s\n", dlerror()); return 1; }
+  C (*inst)(const char *, int, const char *, const char *, const CB *, int, int) =
+      dlsym(h, "fmi2Instantiate");
+  int (*setup)(C, int, double, double, int, double) = dlsym(h, "fmi2SetupExperiment");
+  int (*enter)(C) = dlsym(h, "fmi2EnterInitializationMode");
+  int (*leave)(C) = dlsym(h, "fmi2ExitInitializationMode");
+  int (*step)(C, double, double, int) = dlsym(h, "fmi2DoStep");
+  int (*get)(C, const unsigned *, size_t, double *) = dlsym(h, "fmi2GetReal");
+  void (*release)(C) = dlsym(h, "fmi2FreeInstance");
+  CB cb = {logger, calloc, free, 0, 0};
+  C c = inst("c", 1, "", uri, &cb, 0, 1);
+  if (!c) { printf("instantiate failed\n"); return 1; }
+  setup(c, 0, 0, 0.0, 0, 0); enter(c); leave(c);
+  int st = 0;
+  for (int k = 0; k < 100 && !st; k++) st = step(c, k * 1e-3, 1e-3, 1);
+  unsigned vr[2] = {(unsigned)atoi(argv[2]), (unsigned)atoi(argv[3])};
+  double v[2];
+  get(c, vr, 2, v);
+  printf("%d %.17g %.17g\n", st, v[0], v[1]);
+  release(c);
+  return 0;
+}
+"""
+
+
+def test_non_python_host_with_ld_preload(arm3_fmu, tmp_path):
+    """A C host (no Python of its own) runs the FMU given only LD_PRELOAD of libpython."""
+    import os
+    import shutil
+
+    from fmpy import extract, read_model_description
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    libpython = Path(sysconfig.get_config_var("LIBDIR") or "") / (
+        sysconfig.get_config_var("LDLIBRARY") or ""
+    )
+    if cc is None or not sysconfig.get_config_var("Py_ENABLE_SHARED") or not libpython.exists():
+        pytest.skip("needs a C compiler and a shared libpython")
+    (tmp_path / "host.c").write_text(C_HOST)
+    subprocess.run([cc, "-o", str(tmp_path / "host"), str(tmp_path / "host.c"), "-ldl"],
+                   check=True, capture_output=True, timeout=120)  # fmt: skip
+    unzipdir = extract(str(arm3_fmu), unzipdir=tmp_path / "fmu")
+    vr = {v.name: v.valueReference for v in read_model_description(str(arm3_fmu)).modelVariables}
+    r = subprocess.run(
+        [str(tmp_path / "host"), str(unzipdir), str(vr["theta1"]), str(vr["omega1"])],
+        env={"LD_PRELOAD": str(libpython), "PATH": os.environ.get("PATH", "")},
+        capture_output=True, text=True, timeout=120, cwd=tmp_path,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr
+    status, theta1, omega1 = r.stdout.strip().splitlines()[-1].split()
+    ref = arm3.simulate(arm3.ArmParameters(), (0, 0, 0, 1, 1, 1),
+                        [k * 1e-3 for k in range(101)], tol=FMU_TOL)  # fmt: skip
+    assert status == "0"
+    assert float(theta1) == pytest.approx(ref.y[-1][0], rel=1e-12)
+    assert float(omega1) == pytest.approx(ref.y[-1][3], rel=1e-12)

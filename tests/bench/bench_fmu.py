@@ -154,7 +154,6 @@ def main(argv=None) -> int:
     md = read_model_description(str(fmu))
     out_vrs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
     t_unzip, unzipdir = median_time(lambda: extract(str(fmu), unzipdir=tempfile.mkdtemp()), r)
-    t_pre, _ = median_time(lambda: simulate_fmu(unzipdir, output_interval=h), r)
 
     def raw(read_outputs: bool):
         def run():
@@ -185,11 +184,26 @@ def main(argv=None) -> int:
         s.terminate()
         s.freeInstance()
 
-    t_inst, _ = median_time(instantiate_only, r)
-    t_raw_out, _ = median_time(raw(True), r)
-    t_raw, _ = median_time(raw(False), r)
-    tol = arm3.Tolerances()
-    t_lib, traj = median_time(lambda: arm3.simulate(p, y0, list(grid), tol=tol), r)
+    fmu_tol = float(next(v.start for v in md.modelVariables if v.name == "rtol"))
+    tol = arm3.Tolerances(rtol=fmu_tol, atol=fmu_tol)
+    variants = {
+        "validate": lambda: read_model_description(str(fmu), validate=True),
+        "pre": lambda: simulate_fmu(unzipdir, output_interval=h),
+        "inst": instantiate_only,
+        "raw_out": raw(True),
+        "raw": raw(False),
+        "lib": lambda: arm3.simulate(p, y0, list(grid), tol=tol),
+    }
+    spent = {k: [] for k in variants}
+    traj = None
+    for _ in range(r):  # interleaved again
+        for k, fn in variants.items():
+            t0 = time.perf_counter()
+            out = fn()
+            spent[k].append(time.perf_counter() - t0)
+            if k == "lib":
+                traj = out
+    med = {k: statistics.median(v) for k, v in spent.items()}
     rhs_w = arm3.make_rhs(p, with_work=True)
     yy, tau = (0.1, 0.2, 0.3, 1.0, 2.0, 3.0, 0.0), (0.0, 0.0, 0.0)
     m = 20000
@@ -197,25 +211,29 @@ def main(argv=None) -> int:
     for _ in range(m):
         rhs_w(0.0, yy, tau)
     t_rhs = (time.perf_counter() - t0) / m
-    print("where the FMU's time goes (medians):")
+    rhs_ms = traj.n_rhs * t_rhs * 1e3
+    print(f"where the FMU's time goes (medians; FMU default rtol = atol = {fmu_tol:g}):")
     print(f"  unzip (fmpy.extract)                : {t_unzip * 1e3:8.1f} ms")
-    print(f"  simulate_fmu with unzipdir given    : {t_pre * 1e3:8.1f} ms")
-    print(f"  load + instantiate + init + free    : {t_inst * 1e3:8.1f} ms")
-    print(f"  raw FMU2Slave doStep loop + getReal : {t_raw_out * 1e3:8.1f} ms")
-    print(f"  raw FMU2Slave doStep loop only      : {t_raw * 1e3:8.1f} ms")
+    print(f"  read + XSD-validate modelDescription: {med['validate'] * 1e3:8.1f} ms")
+    print(f"  simulate_fmu on the unzipped dir    : {med['pre'] * 1e3:8.1f} ms")
+    print(f"  load + instantiate + init + free    : {med['inst'] * 1e3:8.1f} ms")
+    print(f"  raw FMU2Slave doStep loop + getReal : {med['raw_out'] * 1e3:8.1f} ms")
+    print(f"  raw FMU2Slave doStep loop only      : {med['raw'] * 1e3:8.1f} ms")
     print(
-        f"  arm3.simulate, same grid and tol    : {t_lib * 1e3:8.1f} ms   "
+        f"  arm3.simulate, same grid and tol    : {med['lib'] * 1e3:8.1f} ms   "
         f"({traj.n_steps} steps, {traj.n_rejected} rejected, {traj.n_rhs} RHS calls)"
     )
-    print(
-        f"  of which RHS ({traj.n_rhs} x {t_rhs * 1e6:.1f} us)     : "
-        f"{traj.n_rhs * t_rhs * 1e3:8.1f} ms"
-    )
-    print(f"  fmpy simulate_fmu loop overhead     : {(t_pre - t_raw_out) / n * 1e6:8.1f} us/step")
-    print(f"  FMI call overhead (doStep)          : {(t_raw - t_lib) / n * 1e6:8.1f} us/step")
+    print(f"    of which the RHS ({t_rhs * 1e6:.1f} us each) : {rhs_ms:8.1f} ms")
+    print(f"    of which the DOPRI5 bookkeeping   : {med['lib'] * 1e3 - rhs_ms:8.1f} ms")
+    per = 1e6 / n
+    print(f"  doStep through FMI vs the library   : {(med['raw'] - med['lib']) * per:8.1f} us/step")
     print(
         f"  getReal of {len(out_vrs)} outputs             : "
-        f"{(t_raw_out - t_raw) / n * 1e6:8.1f} us/step"
+        f"{(med['raw_out'] - med['raw']) * per:8.1f} us/step"
+    )
+    print(
+        f"  fmpy's simulate_fmu loop on top     : "
+        f"{(med['pre'] - med['raw_out']) * per:8.1f} us/step"
     )
     return 0
 
