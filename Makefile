@@ -28,7 +28,9 @@ fmu: venv
 	$(PY) -m study.build_fmu --out data/fmu/Arm3.fmu
 
 repro: venv
-	@if [ -f dvc.yaml ]; then dvc repro; else echo "repro: no dvc.yaml yet"; fi
+	# DVC deletes a stage's outs before running it, so bad params must stop us before dvc starts.
+	python -m study.check_params params.yaml
+	dvc repro
 
 bench: venv
 	$(PY) tests/bench/bench_library.py
