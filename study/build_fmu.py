@@ -80,6 +80,7 @@ def build_fmu(out: Path, *, src: Path = FMU_SRC) -> Path:
                 info.compress_type = zipfile.ZIP_DEFLATED
                 info.external_attr = 0o644 << 16
                 zout.writestr(info, entries[name])
+        os.chmod(tmp_name, 0o644)  # mkstemp's 0600 would hide the FMU from other users
         os.replace(tmp_name, out)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)
