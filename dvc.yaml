@@ -71,7 +71,7 @@ stages:
       python -m study.stage_report params.yaml
       --ivp data/tables/ivp.parquet --ivp-traj data/tables/ivp_trajectories.parquet
       --bvp data/tables/bvp.parquet --bvp-traj data/tables/bvp_trajectories.parquet
-      --out data/report
+      --out data/report --extra data/report_grids/grids.md
     deps:
       - fmu_src/arm3
       - study/stage_report.py
@@ -83,12 +83,89 @@ stages:
       - data/tables/ivp_trajectories.parquet
       - data/tables/bvp.parquet
       - data/tables/bvp_trajectories.parquet
+      - data/report_grids
     params:
       - study
       - body
       - report
     outs:
       - data/report
+
+  grids:
+    cmd: >-
+      python -m study.grids.stage --params params.yaml --fmu data/fmu/Arm3.fmu
+      --tables data/tables/grids --ftle data/tables/ftle.parquet
+      --mcap data/mcap/grids --metrics data/metrics/grids.json
+    deps:
+      - fmu_src/arm3
+      - data/fmu/Arm3.fmu
+      - study/grids/__init__.py
+      - study/grids/config.py
+      - study/grids/members.py
+      - study/grids/engine.py
+      - study/grids/executors.py
+      - study/grids/compute.py
+      - study/grids/fmu_check.py
+      - study/grids/stage.py
+      - study/config.py
+      - study/io.py
+      - study/mcap_log.py
+      - study/fmu_run.py
+    params:
+      - study
+      - body
+      - ivp.cases
+      - grids
+    outs:
+      - data/tables/grids
+      - data/tables/ftle.parquet
+      - data/mcap/grids
+    metrics:
+      - data/metrics/grids.json:
+          cache: false
+
+  grids_bvp:
+    cmd: >-
+      python -m study.grids.bvp_grid --params params.yaml --fmu data/fmu/Arm3.fmu
+      --table data/tables/grids_bvp.parquet --metrics data/metrics/grids_bvp.json
+    deps:
+      - fmu_src/arm3
+      - data/fmu/Arm3.fmu
+      - study/grids/config.py
+      - study/grids/executors.py
+      - study/grids/bvp_grid.py
+      - study/bvp.py
+      - study/stage_bvp.py
+      - study/config.py
+      - study/io.py
+      - study/fmu_run.py
+    params:
+      - study
+      - body
+      - bvp
+      - grids
+    outs:
+      - data/tables/grids_bvp.parquet
+    metrics:
+      - data/metrics/grids_bvp.json:
+          cache: false
+
+  grids_report:
+    cmd: >-
+      python -m study.grids.report --tables data/tables/grids --ftle data/tables/ftle.parquet
+      --bvp data/tables/grids_bvp.parquet --metrics data/metrics/grids.json
+      --bvp-metrics data/metrics/grids_bvp.json --out data/report_grids
+    deps:
+      - fmu_src/arm3
+      - study/grids/report.py
+      - study/io.py
+      - data/tables/grids
+      - data/tables/ftle.parquet
+      - data/tables/grids_bvp.parquet
+      - data/metrics/grids.json
+      - data/metrics/grids_bvp.json
+    outs:
+      - data/report_grids
 
 plots:
   - Table I trajectories (FMU, corrected model):

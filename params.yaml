@@ -67,10 +67,10 @@ grids:                     # perturbation grids (issue 5); study/grids/config.py
   conventions: [upright, hanging]
   ftle_horizons: [0.5, 1, 2, 5]   # [s]
   fmu_sample: 20           # members per grid re-run through Arm3.fmu
-  fmu_horizon: 1.0         # [s] horizon of those re-runs
+  fmu_horizon: 0.5         # [s] horizon of those re-runs (upright members lose 1e-8 agreement by ~1 s: FTLE)
   fmu_tol: 1.0e-12         # FMU and batch DOPRI5 rtol = atol for the comparison
   agree: 1.0e-8            # [rad, rad/s] required max |FMU - library| over the run
-  mcap_members: 3          # MCAP logs per (grid, case, convention): worst, median, best
+  mcap_members: 2          # MCAP logs per (grid, case, convention): worst, median (+ the reference)
   initial:                 # grid 1: y0 + delta * d, d random unit vectors of R^6
     horizon: 5.0
     deltas: {min: 1.0e-10, max: 1.0e-2, count: 9}

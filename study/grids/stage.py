@@ -163,7 +163,7 @@ def write_mcaps(s, res, body, out_dir: Path) -> pd.DataFrame:
                     s.threshold,
                 )
                 Y, _ = integrate(task)
-                stride = max(1, int(round(0.02 / s.output_interval)))
+                stride = max(1, int(round(0.05 / s.output_interval)))  # 20 frames/s: small files
                 for rank, col in [("reference", None)] + list(pick.items()):
                     c = len(cols) if col is None else cols.index(col)
                     member = -1 if col is None else int(col)

@@ -1,0 +1,284 @@
+"""DVC stage ``grids_report``: figures and the ``grids.md`` fragment that the report stage
+appends to REPORT.md (its PNGs are copied next to REPORT.md).
+
+    python -m study.grids.report --tables data/tables/grids --ftle data/tables/ftle.parquet \
+        --bvp data/tables/grids_bvp.parquet --metrics data/metrics/grids.json \
+        --bvp-metrics data/metrics/grids_bvp.json --out data/report_grids
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from study.io import atomic_dir
+
+CONV_STYLE = {"upright": "-", "hanging": "--"}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams["svg.hashsalt"] = "grids"
+    return plt
+
+
+def fig_deviation(curves: pd.DataFrame, grid: str, case: str, label: str, path: Path, dpi: int):
+    """Median deviation(t) with the 10-90 % band, one line per perturbation level."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    sub = curves[(curves["grid"] == grid) & (curves["case"] == case)]
+    levels = sorted(sub["level"].unique())
+    cmap = plt.get_cmap("viridis")
+    for ax, conv in zip(axes, ("upright", "hanging")):
+        for i, lev in enumerate(levels):
+            c = sub[(sub["convention"] == conv) & (sub["level"] == lev)]
+            if c.empty:
+                continue
+            col = cmap(i / max(1, len(levels) - 1))
+            t = c["t"].to_numpy()
+            lo, hi = c["q10"].clip(lower=1e-16), c["q90"].clip(lower=1e-16)
+            ax.fill_between(t, lo, hi, color=col, alpha=0.15)
+            ax.plot(t, c["median"].clip(lower=1e-16), color=col, label=f"{label} = {lev:.0e}")
+        ax.axhline(0.1, color="k", lw=0.8, ls=":")
+        ax.set_yscale("log")
+        ax.set_xlabel("t [s]")
+        ax.set_title(f"{case}, {conv}")
+        ax.grid(True, which="major", alpha=0.3)
+    axes[0].set_ylabel("|y - y_ref| [rad, rad/s]")
+    axes[1].legend(fontsize=7, loc="lower right")
+    fig.suptitle(f"grid '{grid}': deviation from the unperturbed run (median, 10-90 %)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi, metadata={"Software": None})
+    plt.close(fig)
+
+
+def fig_ftle(ftle: pd.DataFrame, path: Path, dpi: int):
+    """FTLE against horizon T per case and convention."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 3.8))
+    for (case, conv), g in ftle.groupby(["case", "convention"], sort=True):
+        ax.plot(g["T"], g["ftle"], CONV_STYLE[conv], marker="o", label=f"{case} {conv}")
+    ax.set_xscale("log")
+    ax.set_xlabel("horizon T [s]")
+    ax.set_ylabel("FTLE = ln sigma_max(Phi(T)) / T [1/s]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi, metadata={"Software": None})
+    plt.close(fig)
+
+
+def fig_bvp(bvp: pd.DataFrame, path: Path, dpi: int):
+    """Converged fraction against Tf (collocation, all guesses) and against phases."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    col = bvp[bvp["method"] == "collocation"]
+    for case, g in col.groupby("case", sort=True):
+        r = g.groupby("tf")["converged"].mean()
+        axes[0].plot(r.index, r.values, marker="o", label=f"target of {case}")
+    axes[0].set_xlabel("Tf [s]")
+    axes[0].set_ylabel("collocation: fraction converged")
+    axes[0].set_ylim(-0.05, 1.05)
+    axes[0].legend(fontsize=7)
+    sh = bvp[bvp["method"] == "shooting"]
+    for (case, tf), g in sh.groupby(["case", "tf"], sort=True):
+        r = g.groupby("phases")["converged"].mean()
+        axes[1].plot(r.index, r.values, marker="s", label=f"{case} target, Tf = {tf:g} s")
+    axes[1].set_xscale("log", base=2)
+    axes[1].set_xlabel("shooting phases k (1 = single shooting)")
+    axes[1].set_ylabel("converged")
+    axes[1].set_ylim(-0.05, 1.05)
+    axes[1].legend(fontsize=7)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi, metadata={"Software": None})
+    plt.close(fig)
+
+
+def _md_table(df: pd.DataFrame, floatfmt: str = ".3g") -> str:
+    cols = list(df.columns)
+    lines = ["| " + " | ".join(map(str, cols)) + " |", "|" + "---|" * len(cols)]
+    for _, r in df.iterrows():
+        cells = [format(v, floatfmt) if isinstance(v, float) else str(v) for v in r]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _predictability(ini: pd.DataFrame) -> pd.DataFrame:
+    """Median first time the angle deviation exceeds the threshold, per delta."""
+    rows = []
+    for (case, conv), g in ini.groupby(["case", "convention"], sort=True):
+        row = {"case": case, "convention": conv}
+        for d in (g["delta"].min(), 1e-6, g["delta"].max()):
+            s = g[np.isclose(g["delta"], d)]
+            frac = float(s["t_exceed"].notna().mean())
+            med = float(s["t_exceed"].median()) if frac > 0 else float("nan")
+            row[f"delta {d:.0e}: diverged"] = f"{frac:.0%}"
+            row[f"delta {d:.0e}: median t [s]"] = med
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def build_markdown(tables: dict, ftle: pd.DataFrame, bvp: pd.DataFrame, m: dict, mb: dict) -> str:
+    """The grids.md fragment: numbers, figures and the conclusion."""
+    ini, tor, bod = tables["initial"], tables["torque"], tables["body"]
+    chk = tables["fmu_check"]
+    T1 = ftle[ftle["T"] == 1.0].set_index(["case", "convention"])["ftle"]
+    up1 = T1.xs("upright", level=1)
+    hg = ftle[ftle["convention"] == "hanging"]
+    hg5 = hg[hg["T"] == hg["T"].max()]["ftle"]
+    pred = _predictability(ini)
+    tiny = ini["delta"].min()
+    up_tiny = ini[(ini["convention"] == "upright") & np.isclose(ini["delta"], tiny)]
+    hg_tiny = ini[(ini["convention"] == "hanging") & np.isclose(ini["delta"], tiny)]
+    lin_cols = [c for c in ini.columns if c.startswith("growth_lin_")]
+    ratio = []
+    for c in lin_cols:
+        T = c.removeprefix("growth_lin_")
+        ok = ini["delta"] * ini[c] < 1e-4  # linear regime
+        ratio.append(np.abs(ini.loc[ok, f"growth_{T}"] / ini.loc[ok, c] - 1).max())
+    tq = tor.groupby(["convention", "kind", "amplitude"])["dev_1s"].median().unstack("amplitude")
+    bd = bod.groupby(["convention", "rel"])["dev_1s"].median().unstack("rel")
+    byk = (
+        bvp.groupby(["method", "phases"])["converged"].agg(["sum", "count"]).reset_index()
+        if len(bvp)
+        else pd.DataFrame()
+    )
+    sh = bvp[bvp["method"] == "shooting"]
+    col = bvp[bvp["method"] == "collocation"]
+    nbr = col[col["converged"]].groupby("problem")["branch"].nunique()
+    out = [
+        "## Perturbation grids (issue 5)",
+        "",
+        f"{m['members_total'] + mb['members']} members: "
+        + ", ".join(f"{k} {v}" for k, v in m["members"].items())
+        + f", bvp {mb['members']}. Members of grids 1-3 run on `arm3.batch.rk4` "
+        "(fixed step `grids.dt`) against their unperturbed reference run; the FTLE comes from "
+        "the variational equations integrated with the same RK4 (`arm3.variational`), so it "
+        "is the exact linearisation of the members' map. Deviation = Euclidean norm of the "
+        "6-state difference (theta [rad], omega [rad/s]).",
+        "",
+        f"**FMU check.** {m['fmu_sample']['agree']}/{m['fmu_sample']['checked']} sampled members "
+        f"agree with the library's batch DOPRI5 (both at rtol = atol = 1e-12) to "
+        f"{m['fmu_sample']['max_abs_diff']:.2g} (required 1e-8) over "
+        f"{chk['horizon'].min():g}-{chk['horizon'].max():g} s. The RK4 grid engine itself "
+        f"differs from that reference by up to {m['fmu_sample']['max_rk4_error']:.2g} on the "
+        "sample (its discretisation error; deviations between members share it).",
+        "",
+        "### Initial conditions",
+        "",
+        "![deviation](grids_initial_I-2.png)",
+        "",
+        "Share of members whose angle deviation passed 0.1 rad within the 5 s horizon, and "
+        "the median time it took:",
+        "",
+        _md_table(pred),
+        "",
+        "### FTLE",
+        "",
+        "![ftle](grids_ftle.png)",
+        "",
+        _md_table(ftle[["case", "convention", "T", "ftle", "sigma_max", "grid_growth_ratio"]]),
+        "",
+        f"`grid_growth_ratio` = the largest growth among the delta = {tiny:.0e} members / "
+        "sigma_max(Phi(T)): <= 1 as it must be, and close to 1 since 64 random directions "
+        "catch most of the top singular direction. Member by member, the growth of every "
+        f"linear-regime member matches |Phi(T) d| to {max(ratio):.1e} (relative).",
+        "",
+        "### Joint torques and body parameters",
+        "",
+        "![torque](grids_torque_I-2.png)",
+        "",
+        "Median deviation at t = 1 s [rad, rad/s] by torque amplitude [N m]:",
+        "",
+        _md_table(tq.reset_index()),
+        "",
+        "![body](grids_body_I-2.png)",
+        "",
+        "Median deviation at t = 1 s by relative body-parameter spread:",
+        "",
+        _md_table(bd.reset_index()),
+        "",
+        "### Boundary-value problems",
+        "",
+        "![bvp](grids_bvp.png)",
+        "",
+        _md_table(byk) if len(byk) else "(no BVP members)",
+        "",
+        f"Collocation found up to {int(nbr.max()) if len(nbr) else 0} distinct solution branches "
+        f"(omega(0) clusters) per problem from the {col['guess_omega1'].nunique()} guesses; "
+        f"{int((nbr > 1).sum())} of {len(nbr)} solved problems have more than one. Worst "
+        f"library phase-by-phase defect of a converged member {mb['max_defect']:.2g}; "
+        f"FMU-verified sample of {mb['fmu_checked']}: worst defect "
+        f"{mb['max_fmu_defect']:.2g}.",
+        "",
+        "### Conclusion",
+        "",
+        _conclusion(up1, hg5, up_tiny, hg_tiny, tiny, sh, col),
+        "",
+    ]
+    return "\n".join(out)
+
+
+def _conclusion(up1, hg5, up_tiny, hg_tiny, tiny, sh, col) -> str:
+    fr_up = up_tiny["t_exceed"].notna().mean()
+    t_up = up_tiny["t_exceed"].median()
+    fr_hg = hg_tiny["t_exceed"].notna().mean()
+    single = sh[sh["phases"] == 1]["converged"].mean() if len(sh) else float("nan")
+    multi = sh[sh["phases"] > 1]["converged"].mean() if len(sh) else float("nan")
+    return (
+        f"*Sensitivity claim.* In the paper's (upright) convention the claim holds, and "
+        f"strongly: the FTLE at T = 1 s is {up1.min():.1f}-{up1.max():.1f} /s, so errors grow "
+        f"~e^{up1.min():.0f} per second; {fr_up:.0%} of the delta = {tiny:.0e} members drift "
+        f"0.1 rad away from the unperturbed run within 5 s (median {t_up:.2f} s). This is the "
+        "instability of an inverted triple pendulum, not a defect of the equations. In the "
+        f"hanging convention the same perturbations stay small ({fr_hg:.0%} diverge) and the "
+        f"5 s FTLE is {hg5.min():.2f}-{hg5.max():.2f} /s, falling like 1/T as for a stable "
+        "oscillator. *Multiple phases.* Over the shooting members, single shooting converged "
+        f"in {single:.0%} and multiple shooting (k > 1) in {multi:.0%}; collocation converged "
+        f"in {col['converged'].mean():.0%} of its members. Splitting into phases does tame "
+        "the exponential growth inside each phase, but the solutions it finds are not unique "
+        "(see the branch count), so the remedy helps convergence without removing the "
+        "ill-posedness."
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--tables", required=True)
+    ap.add_argument("--ftle", required=True)
+    ap.add_argument("--bvp", required=True)
+    ap.add_argument("--metrics", required=True)
+    ap.add_argument("--bvp-metrics", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--dpi", type=int, default=100)
+    a = ap.parse_args(argv)
+    tdir = Path(a.tables)
+    names = ("initial", "torque", "body", "curves", "fmu_check")
+    tables = {n: pd.read_parquet(tdir / f"{n}.parquet") for n in names}
+    ftle = pd.read_parquet(a.ftle)
+    bvp = pd.read_parquet(a.bvp)
+    m = json.loads(Path(a.metrics).read_text())
+    mb = json.loads(Path(a.bvp_metrics).read_text())
+    with atomic_dir(a.out) as tmp:
+        d = Path(tmp)
+        for g, label in (("initial", "delta"), ("torque", "tau"), ("body", "rel")):
+            fig_deviation(tables["curves"], g, "I-2", label, d / f"grids_{g}_I-2.png", a.dpi)
+        fig_ftle(ftle, d / "grids_ftle.png", a.dpi)
+        fig_bvp(bvp, d / "grids_bvp.png", a.dpi)
+        (d / "grids.md").write_text(build_markdown(tables, ftle, bvp, m, mb))
+    print(f"grids_report: {a.out}/grids.md")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
