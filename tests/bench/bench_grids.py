@@ -27,6 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 import arm3  # noqa: E402
 from arm3.batch import rk4  # noqa: E402
+
 from study.grids.engine import coef_array  # noqa: E402
 
 TARGET = 3e6  # RK4 trajectory*steps/s (issue 5)
