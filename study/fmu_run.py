@@ -131,14 +131,14 @@ def run_fmu(
     times: list[float] = []
     status, message = "ok", ""
     wall0 = time.perf_counter()
-    fmu = FMU2Slave(
-        guid=md.guid,
-        unzipDirectory=unzipdir,
-        modelIdentifier=md.coSimulation.modelIdentifier,
-        instanceName="run_fmu",
-    )
-    instantiated = False
+    fmu, instantiated = None, False
     try:
+        fmu = FMU2Slave(  # loads the binary: fails if there is none for this platform
+            guid=md.guid,
+            unzipDirectory=unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName="run_fmu",
+        )
         # pythonfmu forwards even error messages only when logging is on.
         fmu.instantiate(callbacks=_callbacks(log), loggingOn=True)
         instantiated = True
@@ -166,7 +166,7 @@ def run_fmu(
         try:
             if instantiated:
                 fmu.freeInstance()
-            else:
+            elif fmu is not None:
                 fmu.freeLibrary()
         except Exception as exc:
             if status == "ok":

@@ -116,3 +116,15 @@ def test_run_fmu_rejects_caller_mistakes(arm3_fmu):  # noqa: F811
         run_fmu(arm3_fmu, stop_time=1.0, output_interval=0.1, start_values={"mass": 1.0})
     with pytest.raises(ValueError, match="outputs: Arm3 has no variables"):
         run_fmu(arm3_fmu, stop_time=1.0, output_interval=0.1, outputs=["speed"])
+
+
+def test_run_fmu_reports_a_missing_binary(arm3_fmu, tmp_path):  # noqa: F811
+    import zipfile
+
+    broken = tmp_path / "NoLinux.fmu"
+    with zipfile.ZipFile(arm3_fmu) as zin, zipfile.ZipFile(broken, "w") as zout:
+        for item in zin.infolist():
+            if not item.filename.startswith("binaries/linux64/"):
+                zout.writestr(item, zin.read(item))
+    r = run_fmu(broken, stop_time=0.01, output_interval=1e-3)
+    assert r.status == "error" and r.message and len(r.t) == 0
