@@ -48,7 +48,8 @@ def same(a, b):
 finite = st.floats(-2, 2, allow_nan=False)
 weird = st.sampled_from([math.nan, math.inf, -math.inf, -1.0, 0.0])
 def param_value(name):
-    sane = st.floats(0.2, 1.0) if name[0] == "L" else st.floats(0.01, 0.3)
+    # Lower bounds keep the fastest possible motion (tiny inertia, 2 N m) to ~1e3 rad/s.
+    sane = st.floats(0.2, 1.0) if name[0] == "L" else st.floats(0.05, 0.3)
     return st.tuples(st.just(name), st.one_of(sane, sane, sane, sane, weird))
 param = st.sampled_from(PARAMS).flatmap(param_value)
 step = st.tuples(st.just("step"), st.sampled_from([0.0, 1e-4, 1e-3, 4e-3, 1e-2, -1e-3, math.nan]))
