@@ -94,6 +94,6 @@ grids:                     # perturbation grids (issue 5); study/grids/config.py
     thetaf_deltas: [0, 0.01]           # [rad] perturbation of thetaf (seeded direction)
     phases: [1, 4, 32]                 # shooting phases (1 = single shooting; paper's remedy k > 1)
     shooting_tf: [1, 3]                # [s] horizons that also get shooting (seconds per solve)
-    collocation_guesses: [[1, 1, 1], [0, 0, 0], [-1, -1, -1], [3, -3, 3]]  # omega [rad/s]
+    collocation_guesses: [[1, 1, 1], [0, 0, 0], [-1, -1, -1]]  # constant omega guesses [rad/s]
     shooting_guess_omega: [1, 1, 1]
     branch_tol: 0.05                   # [rad/s] omega(0) clustering radius

@@ -235,20 +235,32 @@ def _conclusion(up1, hg5, up_tiny, hg_tiny, tiny, sh, col) -> str:
     fr_hg = hg_tiny["t_exceed"].notna().mean()
     single = sh[sh["phases"] == 1]["converged"].mean() if len(sh) else float("nan")
     multi = sh[sh["phases"] > 1]["converged"].mean() if len(sh) else float("nan")
+    ok = col[col["converged"]]
+    bad = ok[ok["defect"] > 1e-3]
+    kmax = sh[sh["converged"]]["phases"].max() if sh["converged"].any() else 0
+    shk = sh[(sh["phases"] == kmax) & sh["converged"]]
     return (
         f"*Sensitivity claim.* In the paper's (upright) convention the claim holds, and "
-        f"strongly: the FTLE at T = 1 s is {up1.min():.1f}-{up1.max():.1f} /s, so errors grow "
-        f"~e^{up1.min():.0f} per second; {fr_up:.0%} of the delta = {tiny:.0e} members drift "
-        f"0.1 rad away from the unperturbed run within 5 s (median {t_up:.2f} s). This is the "
-        "instability of an inverted triple pendulum, not a defect of the equations. In the "
-        f"hanging convention the same perturbations stay small ({fr_hg:.0%} diverge) and the "
-        f"5 s FTLE is {hg5.min():.2f}-{hg5.max():.2f} /s, falling like 1/T as for a stable "
-        "oscillator. *Multiple phases.* Over the shooting members, single shooting converged "
-        f"in {single:.0%} and multiple shooting (k > 1) in {multi:.0%}; collocation converged "
-        f"in {col['converged'].mean():.0%} of its members. Splitting into phases does tame "
-        "the exponential growth inside each phase, but the solutions it finds are not unique "
-        "(see the branch count), so the remedy helps convergence without removing the "
-        "ill-posedness."
+        f"strongly: the FTLE at T = 1 s is {up1.min():.1f}-{up1.max():.1f} /s (a "
+        f"{np.exp(up1.min()):.0f}- to {np.exp(up1.max()):.0f}-fold growth of a small error "
+        f"per second); {fr_up:.0%} of the delta = {tiny:.0e} members drift 0.1 rad away from "
+        f"the unperturbed run within 5 s (median {t_up:.2f} s). This is the instability of "
+        "an inverted triple pendulum, not a defect of the equations. In the hanging "
+        f"convention the same perturbations stay small ({fr_hg:.0%} diverge) and the 5 s "
+        f"FTLE is {hg5.min():.2f}-{hg5.max():.2f} /s, falling like 1/T as for a stable "
+        "oscillator. *Boundary-value problems and the multiple-phase remedy.* Collocation "
+        f"reports convergence in {col['converged'].mean():.0%} of its members, but "
+        f"{len(bad)} of {len(ok)} converged collocation solutions (Tf = "
+        f"{', '.join(f'{x:g}' for x in sorted(bad['tf'].unique())) or '-'} s) cannot be "
+        "reproduced by forward simulation from their omega(0): the re-simulated end state "
+        f"misses by up to {ok['defect'].max():.2g} (rad, rad/s), because the forward flow "
+        "amplifies the collocation tolerance by exp(FTLE Tf). Single shooting converged in "
+        f"{single:.0%} of its members and multiple shooting (k > 1) in {multi:.0%}; with "
+        f"k = {kmax} phases, {len(shk)} problems converged with phase-by-phase defects "
+        f"<= {shk['defect'].max() if len(shk) else float('nan'):.1g}. So the paper's remedy "
+        "works in the sense that matters (each short phase is well conditioned and its "
+        "solution verifies), but only with many phases, and the solutions are not unique: "
+        "different guesses reach different omega(0) branches."
     )
 
 
