@@ -59,7 +59,7 @@ grids:                     # perturbation grids (issue 5); study/grids/config.py
   executor: local          # local (spawned processes) | dask
   workers: 2
   dask_address: null       # a Dask scheduler address; null starts a LocalCluster (executor: dask)
-  chunk: 1024              # members per task: each task is one (6, chunk) RK4 batch
+  chunk: 2048              # members per task: each task is one (6, chunk) RK4 batch
   dt: 1.0e-3               # [s] RK4 step of every member (and of the variational run)
   output_interval: 0.01    # [s] recorded samples (deviation threshold times, curves)
   threshold: 0.1           # [rad] max |theta_i - theta_i,ref| that counts as diverged
