@@ -23,7 +23,7 @@ import arm3_fmu_slave as slave  # noqa: E402
 def test_fast_outputs_equal_the_library_kinematics(convention):
     rng = random.Random(3)
     p = arm3.ArmParameters(I1=0.01, I2=0.02, I3=0.003, convention=convention, m3=0.8)
-    outputs = slave.make_outputs(p)
+    outputs = arm3.make_outputs(p)
     for _ in range(200):
         q = tuple(rng.uniform(-7, 7) for _ in range(3))
         u = tuple(rng.uniform(-50, 50) for _ in range(3))

@@ -90,51 +90,58 @@ def dopri5_step(rhs: Rhs, t: float, y: tuple, f0: tuple, h: float, u: tuple):
     """One Dormand-Prince 5(4) step of size h [s] from (t, y) with dy/dt(t, y) = f0.
 
     ``u`` is the input held constant over the step (joint torques [N m]).
-    Returns ``(y1, f1, err)``: the 5th-order solution, dy/dt at (t + h, y1) (FSAL) and
-    the local error estimate, each a tuple of len(y). Pure: nothing is mutated.
+    Returns ``(y1, f1, err)``: the 5th-order solution (a tuple), dy/dt at (t + h, y1) (FSAL,
+    as ``rhs`` returns it) and the local error estimate (a list), each of len(y). Pure:
+    nothing is mutated. Stages are list comprehensions because ``tuple(generator)`` costs
+    about twice as much in CPython and this is the FMU's inner loop.
     """
     k1 = f0
-    k2 = rhs(t + C2 * h, tuple(a + h * A21 * b for a, b in zip(y, k1)), u)
-    k3 = rhs(t + C3 * h, tuple(a + h * (A31 * b + A32 * c) for a, b, c in zip(y, k1, k2)), u)
+    k2 = rhs(t + C2 * h, [a + h * A21 * b for a, b in zip(y, k1)], u)
+    k3 = rhs(t + C3 * h, [a + h * (A31 * b + A32 * c) for a, b, c in zip(y, k1, k2)], u)
     k4 = rhs(
         t + C4 * h,
-        tuple(a + h * (A41 * b + A42 * c + A43 * d) for a, b, c, d in zip(y, k1, k2, k3)),
+        [a + h * (A41 * b + A42 * c + A43 * d) for a, b, c, d in zip(y, k1, k2, k3)],
         u,
     )
     k5 = rhs(
         t + C5 * h,
-        tuple(
+        [
             a + h * (A51 * b + A52 * c + A53 * d + A54 * e)
             for a, b, c, d, e in zip(y, k1, k2, k3, k4)
-        ),
+        ],
         u,
     )
     k6 = rhs(
         t + h,
-        tuple(
+        [
             a + h * (A61 * b + A62 * c + A63 * d + A64 * e + A65 * f)
             for a, b, c, d, e, f in zip(y, k1, k2, k3, k4, k5)
-        ),
+        ],
         u,
     )
-    y1 = tuple(
+    y1 = [
         a + h * (B1 * b + B3 * d + B4 * e + B5 * f + B6 * g)
         for a, b, d, e, f, g in zip(y, k1, k3, k4, k5, k6)
-    )
+    ]
     k7 = rhs(t + h, y1, u)
-    err = tuple(
+    err = [
         h * (E1 * b + E3 * d + E4 * e + E5 * f + E6 * g + E7 * k)
         for b, d, e, f, g, k in zip(k1, k3, k4, k5, k6, k7)
-    )
-    return y1, k7, err
+    ]
+    return tuple(y1), k7, err
 
 
 def error_norm(err: tuple, y0: tuple, y1: tuple, rtol: float, atol: float) -> float:
     """RMS norm of ``err`` scaled by atol + rtol max(|y0|, |y1|) (Hairer's norm)."""
     acc = 0.0
-    for e, a, b in zip(err, y0, y1):
-        sc = atol + rtol * max(abs(a), abs(b))
-        acc += (e / sc) ** 2
+    try:
+        for e, a, b in zip(err, y0, y1):
+            r = e / (atol + rtol * max(abs(a), abs(b)))
+            acc += r * r
+    except (OverflowError, ZeroDivisionError):
+        # Extreme tolerances (e.g. 1e-300) overflow the ratio: report an infinite error so
+        # the caller rejects the step instead of crashing.
+        return math.inf
     return math.sqrt(acc / len(err))
 
 
@@ -193,7 +200,9 @@ def advance(
         remaining = t_end - t
         last = h >= remaining * (1.0 - 1e-12)
         step = remaining if last else h
-        h_floor = max(tol.h_min, tol.h_min_rel * abs(t))
+        # MATLAB's 16 eps |t| floor is 0 at t = 0; using the end time too keeps a hopeless
+        # step from shrinking towards 0 for max_steps iterations.
+        h_floor = max(tol.h_min, tol.h_min_rel * max(abs(t), abs(t_end)))
         if step < h_floor and not last:
             raise IntegrationError(
                 f"step size {step:.3g} s fell below the minimum {h_floor:.3g} s at t={t!r} s "
