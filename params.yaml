@@ -70,11 +70,11 @@ grids:                     # perturbation grids (issue 5); study/grids/config.py
   fmu_horizon: 0.5         # [s] horizon of those re-runs (upright members lose 1e-8 agreement by ~1 s: FTLE)
   fmu_tol: 1.0e-12         # FMU and batch DOPRI5 rtol = atol for the comparison
   agree: 1.0e-8            # [rad, rad/s] required max |FMU - library| over the run
-  mcap_members: 2          # MCAP logs per (grid, case, convention): worst, median (+ the reference)
+  mcap_members: 1          # MCAP logs per (grid, case, convention): worst (+ median, best if 2, 3) + the reference
   initial:                 # grid 1: y0 + delta * d, d random unit vectors of R^6
     horizon: 5.0
     deltas: {min: 1.0e-10, max: 1.0e-2, count: 9}
-    directions: 64
+    directions: 72
   torque:                  # grid 2: +-amplitude on one joint, constant or a pulse
     horizon: 2.0
     amplitudes: {min: 1.0e-4, max: 1.0, count: 5}   # [N m]

@@ -190,7 +190,8 @@ def build_markdown(tables: dict, ftle: pd.DataFrame, bvp: pd.DataFrame, m: dict,
         _md_table(ftle[["case", "convention", "T", "ftle", "sigma_max", "grid_growth_ratio"]]),
         "",
         f"`grid_growth_ratio` = the largest growth among the delta = {tiny:.0e} members / "
-        "sigma_max(Phi(T)): <= 1 as it must be, and close to 1 since 64 random directions "
+        f"sigma_max(Phi(T)): <= 1 as it must be, and close to 1 since {ini['direction'].nunique()} "
+        "random directions "
         "catch most of the top singular direction. Member by member, the growth of every "
         f"linear-regime member matches |Phi(T) d| to {max(ratio):.1e} (relative).",
         "",
