@@ -43,16 +43,23 @@ def clone(tmp_path_factory):
     raw["bvp"]["cases"] = {"II-1": raw["bvp"]["cases"]["II-1"]}
     raw["bvp"]["phases"] = [1]
     raw["bvp"]["guesses"] = {}
-    for key in [k for k in raw if k not in {"study", "body", "ivp", "bvp", "report"}]:
-        del raw[key]  # other engineers' sections (grids) are not part of this test
+    g = raw["grids"]  # the report depends on the grid stages, so keep them, but tiny
+    g.update(cases=["I-1"], conventions=["upright"], ftle_horizons=[0.5], fmu_sample=2)
+    g.update(fmu_horizon=0.1, mcap_members=1, workers=2)
+    g["initial"].update(horizon=0.5, directions=2, deltas={"min": 1e-8, "max": 1e-4, "count": 2})
+    g["torque"].update(horizon=0.2, joints=[1], kinds=["constant"], signs=[1])
+    g["torque"]["amplitudes"] = {"min": 1e-2, "max": 1e-2, "count": 1}
+    g["body"].update(horizon=0.2, fields=["m1"], rel=[0.01], samples=2)
+    g["bvp"].update(cases=["II-1"], tf=[0.1], thetaf_deltas=[0], phases=[1], shooting_tf=[0.1])
+    g["bvp"]["collocation_guesses"] = [[1, 1, 1]]
     (repo / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
-    first = sh(["dvc", "repro", "fmu", "ivp", "bvp", "report"], cwd=repo)
+    first = sh(["dvc", "repro"], cwd=repo)
     return repo, first, outputs(repo)
 
 
 def test_repro_runs_every_stage_and_writes_outputs(clone):
     repo, log, files = clone
-    for stage in ("fmu", "ivp", "bvp", "report"):
+    for stage in ("fmu", "ivp", "bvp", "grids", "grids_bvp", "grids_report", "report"):
         assert f"Running stage '{stage}'" in log
     assert "ivp I-1" in log and "bvp II-1" in log  # per-case progress lines
     ivp = pd.read_parquet(repo / "data/tables/ivp.parquet")
@@ -72,7 +79,7 @@ def test_repro_runs_every_stage_and_writes_outputs(clone):
 
 def test_second_repro_is_a_noop(clone):
     repo, _, _ = clone
-    log = sh(["dvc", "repro", "fmu", "ivp", "bvp", "report"], cwd=repo)
+    log = sh(["dvc", "repro"], cwd=repo)
     assert "Running stage" not in log
     assert "Data and pipelines are up to date" in log
 
@@ -81,7 +88,7 @@ def test_clean_repro_is_byte_identical(clone):
     repo, _, before = clone
     shutil.rmtree(repo / "data")
     (repo / "dvc.lock").unlink()
-    sh(["dvc", "repro", "fmu", "ivp", "bvp", "report"], cwd=repo)
+    sh(["dvc", "repro"], cwd=repo)
     after = outputs(repo)
     assert sorted(after) == sorted(before)
     differ = [k for k in before if before[k] != after[k]]
