@@ -44,12 +44,15 @@ def clone(tmp_path_factory):
     raw["bvp"]["phases"] = [1]
     raw["bvp"]["guesses"] = {}
     g = raw["grids"]  # the report depends on the grid stages, so keep them, but tiny
-    g.update(cases=["I-1"], conventions=["upright"], ftle_horizons=[0.5], fmu_sample=2)
+    # The grid report summarises I-2 at T = 1 s in both conventions, so keep those.
+    g.update(
+        cases=["I-2"], conventions=["upright", "hanging"], ftle_horizons=[0.5, 1], fmu_sample=2
+    )
     g.update(fmu_horizon=0.1, mcap_members=1, workers=2)
-    g["initial"].update(horizon=0.5, directions=2, deltas={"min": 1e-8, "max": 1e-4, "count": 2})
-    g["torque"].update(horizon=0.2, joints=[1], kinds=["constant"], signs=[1])
+    g["initial"].update(horizon=1.0, directions=2, deltas={"min": 1e-8, "max": 1e-4, "count": 2})
+    g["torque"].update(horizon=1.0, joints=[1], kinds=["constant"], signs=[1])
     g["torque"]["amplitudes"] = {"min": 1e-2, "max": 1e-2, "count": 1}
-    g["body"].update(horizon=0.2, fields=["m1"], rel=[0.01], samples=2)
+    g["body"].update(horizon=1.0, fields=["m1"], rel=[0.01], samples=2)
     g["bvp"].update(cases=["II-1"], tf=[0.1], thetaf_deltas=[0], phases=[1], shooting_tf=[0.1])
     g["bvp"]["collocation_guesses"] = [[1, 1, 1]]
     (repo / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
