@@ -39,7 +39,7 @@ def clone(tmp_path_factory):
     sh(["git", "clone", "-q", str(ROOT), str(repo)], cwd=repo.parent)
     raw = yaml.safe_load((repo / "params.yaml").read_text())
     raw["study"]["record_wall_time"] = False
-    raw["ivp"]["cases"] = {"I-1": raw["ivp"]["cases"]["I-1"]}
+    raw["ivp"]["cases"] = {k: raw["ivp"]["cases"][k] for k in ("I-1", "I-2")}
     raw["bvp"]["cases"] = {"II-1": raw["bvp"]["cases"]["II-1"]}
     raw["bvp"]["phases"] = [1]
     raw["bvp"]["guesses"] = {}
@@ -69,7 +69,7 @@ def test_repro_runs_every_stage_and_writes_outputs(clone):
     bvp = pd.read_parquet(repo / "data/tables/bvp.parquet")
     assert set(ivp.solver) >= {"fmu", "dopri5", "ode45_like"} and ivp.wall_s.isna().all()
     fmu = ivp[ivp.solver == "fmu"]
-    assert len(fmu) == 2 and (fmu.status == "ok").all() and fmu.energy_drift.max() < 1e-8
+    assert len(fmu) == 4 and (fmu.status == "ok").all() and fmu.energy_drift.max() < 1e-8
     assert bvp.converged.all() and bvp.defect.max() < 1e-6
     assert (repo / "data/report/REPORT.md").read_text().count("M22") >= 1
     metrics = sh(["dvc", "metrics", "show"], cwd=repo)
