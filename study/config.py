@@ -396,7 +396,27 @@ def validate(raw: Any, source: str = "params.yaml") -> Params:
     for fig, case in params.report.figures:
         if case not in known:
             raise ParamsError(f"report.figures.{fig}", f"unknown case id {case!r}")
+    # Cross-section references are checked here too, so that check_params catches them before
+    # dvc starts (a stage would otherwise fail after earlier stages wrote their outputs).
+    grids = params.sections.get("grids")
+    if grids is not None:
+        for path, ids, table in (
+            ("grids.cases", grids.cases, params.ivp.cases),
+            ("grids.bvp.cases", grids.bvp.cases, params.bvp.cases),
+        ):
+            defined = {c.case for c in table}
+            for i, cid in enumerate(ids):
+                if cid not in defined:
+                    raise ParamsError(
+                        f"{path}[{i}]",
+                        f"unknown case id {cid!r} (not defined in {table_name(path)})",
+                    )
     return params
+
+
+def table_name(path: str) -> str:
+    """The section that defines the case ids a grid key refers to."""
+    return "bvp.cases" if path.startswith("grids.bvp") else "ivp.cases"
 
 
 def load_params(path: str | Path) -> Params:

@@ -59,6 +59,12 @@ def _bad(raw, edit):
         ),
         (lambda r: r["body"].update(m1=-1.0), "body.m1"),
         (lambda r: r["body"].update(z1=0.5), "body.z1"),
+        (lambda r: r["grids"].update(cases=["I-1", "I-7"]), "grids.cases[1]"),
+        (
+            lambda r: (r["ivp"]["cases"].pop("I-4"), r["grids"].update(cases=["I-4"])),
+            "grids.cases[0]",
+        ),
+        (lambda r: r["grids"]["bvp"].update(cases=["II-1", "II-9"]), "grids.bvp.cases[1]"),
     ],
 )
 def test_bad_params_name_the_key(raw, edit, key):
