@@ -141,31 +141,45 @@ def write_mcaps(s, res, body, out_dir: Path) -> pd.DataFrame:
         for g, ms in res.member_sets.items():
             df = res.tables[g]
             t = output_times(ms.horizon, s.output_interval)
+            # One batch per grid for every (case, convention)'s picks and reference: a
+            # separate rk4 call per group of 2-4 columns costs ~1 s each in numpy overhead.
+            groups, blocks = [], []
             for (case, conv), grp in df.groupby(["case", "convention"], sort=True):
                 order = grp.sort_values("dev_final", kind="stable")["member"].to_numpy()
                 pick = _ranked(order, s.mcap_members)
                 cols = list(pick.values())
                 ref = int(ms.ref[cols[0]]) if cols else 0
-                task = Task(
-                    g,
-                    0,
-                    len(cols),
-                    t,
-                    s.dt,
-                    np.hstack([ms.y0[:, cols], ms.ref_y0[:, [ref]]]),
-                    np.hstack([ms.coef[:, cols], ms.ref_coef[:, [ref]]]),
-                    np.hstack([ms.tau_const[:, cols], np.zeros((3, 1))]),
-                    np.hstack([ms.tau_pulse[:, cols], np.zeros((3, 1))]),
-                    ms.pulse,
-                    np.full(len(cols), len(cols)),
-                    np.array([len(t) - 1]),
-                    1,
-                    s.threshold,
+                offset = sum(len(b[0][0]) for b in blocks)
+                groups.append((case, conv, pick, cols, offset))
+                blocks.append(
+                    (
+                        np.hstack([ms.y0[:, cols], ms.ref_y0[:, [ref]]]),
+                        np.hstack([ms.coef[:, cols], ms.ref_coef[:, [ref]]]),
+                        np.hstack([ms.tau_const[:, cols], np.zeros((3, 1))]),
+                        np.hstack([ms.tau_pulse[:, cols], np.zeros((3, 1))]),
+                    )
                 )
-                Y, _ = integrate(task)
-                stride = max(1, int(round(0.05 / s.output_interval)))  # 20 frames/s: small files
+            if not blocks:
+                continue
+            width = sum(len(b[0][0]) for b in blocks)
+            task = Task(
+                g,
+                0,
+                width,
+                t,
+                s.dt,
+                *(np.hstack([b[i] for b in blocks]) for i in range(4)),
+                ms.pulse,
+                np.zeros(width, dtype=int),  # deviations are not computed here
+                np.array([len(t) - 1]),
+                1,
+                s.threshold,
+            )
+            Y, _ = integrate(task)
+            stride = max(1, int(round(0.05 / s.output_interval)))  # 20 frames/s: small files
+            for case, conv, pick, cols, offset in groups:
                 for rank, col in [("reference", None)] + list(pick.items()):
-                    c = len(cols) if col is None else cols.index(col)
+                    c = offset + (len(cols) if col is None else cols.index(col))
                     member = -1 if col is None else int(col)
                     row = df.iloc[member] if member >= 0 else None
                     p = _member_params(s, body, row, g) if row is not None else body
