@@ -20,6 +20,9 @@ from study.io import atomic_dir
 CONV_STYLE = {"upright": "-", "hanging": "--"}
 
 
+VERIFIED_DEFECT = 1e-3  # [rad, rad/s] forward re-simulation defect that counts as a real solution
+
+
 def _plt():
     import matplotlib
 
@@ -77,24 +80,36 @@ def fig_ftle(ftle: pd.DataFrame, path: Path, dpi: int):
 
 
 def fig_bvp(bvp: pd.DataFrame, path: Path, dpi: int):
-    """Converged fraction against Tf (collocation, all guesses) and against phases."""
+    """Converged and verified fractions against Tf (collocation, all guesses), and the
+    converged fraction against the number of shooting phases."""
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     col = bvp[bvp["method"] == "collocation"]
-    for case, g in col.groupby("case", sort=True):
+    for i, (case, g) in enumerate(col.groupby("case", sort=True)):
         r = g.groupby("tf")["converged"].mean()
-        axes[0].plot(r.index, r.values, marker="o", label=f"target of {case}")
+        # "Verified": the solution survives forward re-simulation, which is what a user needs.
+        v = (g["converged"] & (g["defect"] < VERIFIED_DEFECT)).groupby(g["tf"]).mean()
+        line = axes[0].plot(r.index, r.values, marker="o", label=f"target of {case}: converged")
+        axes[0].plot(
+            v.index,
+            v.values - 0.01 * i,  # offset so coincident lines stay visible
+            marker="x",
+            ls="--",
+            color=line[0].get_color(),
+            label=f"target of {case}: verified (defect < {VERIFIED_DEFECT:g})",
+        )
     axes[0].set_xlabel("Tf [s]")
-    axes[0].set_ylabel("collocation: fraction converged")
+    axes[0].set_ylabel("collocation: fraction of guesses")
     axes[0].set_ylim(-0.05, 1.05)
     axes[0].legend(fontsize=7)
     sh = bvp[bvp["method"] == "shooting"]
-    for (case, tf), g in sh.groupby(["case", "tf"], sort=True):
+    for i, ((case, tf), g) in enumerate(sh.groupby(["case", "tf"], sort=True)):
         r = g.groupby("phases")["converged"].mean()
-        axes[1].plot(r.index, r.values, marker="s", label=f"{case} target, Tf = {tf:g} s")
+        y = r.values - 0.015 * i  # offset so coincident lines stay visible
+        axes[1].plot(r.index, y, marker="s", label=f"{case} target, Tf = {tf:g} s")
     axes[1].set_xscale("log", base=2)
     axes[1].set_xlabel("shooting phases k (1 = single shooting)")
-    axes[1].set_ylabel("converged")
+    axes[1].set_ylabel("converged (lines offset slightly)")
     axes[1].set_ylim(-0.05, 1.05)
     axes[1].legend(fontsize=7)
     for ax in axes:
