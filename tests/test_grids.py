@@ -171,3 +171,42 @@ def test_fmu_sample_agrees_with_batch_dopri5(small, local_results, tmp_path_fact
     assert (checks["fmu_status"] == "ok").all(), checks["fmu_message"].tolist()
     assert checks["max_abs_diff"].max() < 1e-8
     assert checks["agree"].all()
+
+
+def test_any_member_can_be_regenerated_as_mcap(small, local_results, tmp_path):
+    """study.grids.member rebuilds a member from the seed and params alone: its MCAP ends on
+    the final state recorded in the member table, bit for bit."""
+    import json
+    from pathlib import Path
+
+    import yaml
+    from mcap.reader import make_reader
+
+    from study.grids import member
+
+    root = Path(__file__).resolve().parents[1]
+    raw = yaml.safe_load((root / "params.yaml").read_text())
+    raw["grids"] = {**copy.deepcopy(SMALL), "cases": [c.case for c in CASES]}
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(raw))
+    for g in ("initial", "body"):
+        df = local_results.tables[g]
+        table = tmp_path / f"{g}.parquet"
+        df.to_parquet(table)
+        picks = [int(df["member"].iloc[-1]), int(df["member"].iloc[len(df) // 2])]
+        args = ["--params", str(tmp_path / "params.yaml"), "--table", str(table)]
+        args += [a for m in picks for a in ("--member", str(m))] + ["--out", str(tmp_path / g)]
+        assert member.main(args) == 0
+        for m in picks:
+            row = df.set_index("member").loc[m]
+            name = f"{g}_{row['case']}_{row['convention']}_member{m}.mcap"
+            with open(tmp_path / g / name, "rb") as f:
+                states = [
+                    json.loads(msg.data)
+                    for _, ch, msg in make_reader(f, validate_crcs=True).iter_messages()
+                    if ch.topic == f"/grid/{g}/state"
+                ]
+            last = states[-1]
+            assert last["t"] == pytest.approx(small.initial.horizon if g == "initial" else 0.2)
+            for n in ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3"):
+                assert last[n] == row[f"{n}_f"], (g, m, n)
+    assert member.main([*args[:4], "--member", "999999", "--out", str(tmp_path / "x")]) == 2
