@@ -147,10 +147,14 @@ def build_markdown(tables: dict, ftle: pd.DataFrame, bvp: pd.DataFrame, m: dict,
     """The grids.md fragment: numbers, figures and the conclusion."""
     ini, tor, bod = tables["initial"], tables["torque"], tables["body"]
     chk = tables["fmu_check"]
-    T1 = ftle[ftle["T"] == 1.0].set_index(["case", "convention"])["ftle"]
-    up1 = T1.xs("upright", level=1)
+    # Summaries at T = 1 s when the grid has it; params may drop horizons, cases or a
+    # convention, so every lookup below tolerates their absence.
+    t_ref = 1.0 if (ftle["T"] == 1.0).any() else float(ftle["T"].max())
+    up1 = ftle[(ftle["T"] == t_ref) & (ftle["convention"] == "upright")]["ftle"]
     hg = ftle[ftle["convention"] == "hanging"]
     hg5 = hg[hg["T"] == hg["T"].max()]["ftle"]
+    fig_case = figure_case(tables["curves"])
+    dev = "dev_1s" if "dev_1s" in tor.columns and "dev_1s" in bod.columns else "dev_final"
     pred = _predictability(ini)
     tiny = ini["delta"].min()
     up_tiny = ini[(ini["convention"] == "upright") & np.isclose(ini["delta"], tiny)]
@@ -161,8 +165,8 @@ def build_markdown(tables: dict, ftle: pd.DataFrame, bvp: pd.DataFrame, m: dict,
         T = c.removeprefix("growth_lin_")
         ok = ini["delta"] * ini[c] < 1e-4  # linear regime
         ratio.append(np.abs(ini.loc[ok, f"growth_{T}"] / ini.loc[ok, c] - 1).max())
-    tq = tor.groupby(["convention", "kind", "amplitude"])["dev_1s"].median().unstack("amplitude")
-    bd = bod.groupby(["convention", "rel"])["dev_1s"].median().unstack("rel")
+    tq = tor.groupby(["convention", "kind", "amplitude"])[dev].median().unstack("amplitude")
+    bd = bod.groupby(["convention", "rel"])[dev].median().unstack("rel")
     byk = (
         bvp.groupby(["method", "phases"])["converged"].agg(["sum", "count"]).reset_index()
         if len(bvp)
@@ -191,7 +195,7 @@ def build_markdown(tables: dict, ftle: pd.DataFrame, bvp: pd.DataFrame, m: dict,
         "",
         "### Initial conditions",
         "",
-        "![deviation](grids_initial_I-2.png)",
+        f"![deviation](grids_initial_{fig_case}.png)",
         "",
         "Share of members whose angle deviation passed 0.1 rad within the 5 s horizon, and "
         "the median time it took:",
@@ -212,15 +216,17 @@ def build_markdown(tables: dict, ftle: pd.DataFrame, bvp: pd.DataFrame, m: dict,
         "",
         "### Joint torques and body parameters",
         "",
-        "![torque](grids_torque_I-2.png)",
+        f"![torque](grids_torque_{fig_case}.png)",
         "",
-        "Median deviation at t = 1 s [rad, rad/s] by torque amplitude [N m]:",
+        f"Median deviation at {'t = 1 s' if dev == 'dev_1s' else 'the horizon'} "
+        "[rad, rad/s] by torque amplitude [N m]:",
         "",
         _md_table(tq.reset_index()),
         "",
-        "![body](grids_body_I-2.png)",
+        f"![body](grids_body_{fig_case}.png)",
         "",
-        "Median deviation at t = 1 s by relative body-parameter spread:",
+        f"Median deviation at {'t = 1 s' if dev == 'dev_1s' else 'the horizon'} by "
+        "relative body-parameter spread:",
         "",
         _md_table(bd.reset_index()),
         "",
@@ -239,45 +245,69 @@ def build_markdown(tables: dict, ftle: pd.DataFrame, bvp: pd.DataFrame, m: dict,
         "",
         "### Conclusion",
         "",
-        _conclusion(up1, hg5, up_tiny, hg_tiny, tiny, sh, col),
+        _conclusion(up1, t_ref, hg5, up_tiny, hg_tiny, tiny, sh, col),
         "",
     ]
     return "\n".join(out)
 
 
-def _conclusion(up1, hg5, up_tiny, hg_tiny, tiny, sh, col) -> str:
-    fr_up = up_tiny["t_exceed"].notna().mean()
-    t_up = up_tiny["t_exceed"].median()
-    fr_hg = hg_tiny["t_exceed"].notna().mean()
-    single = sh[sh["phases"] == 1]["converged"].mean() if len(sh) else float("nan")
-    multi = sh[sh["phases"] > 1]["converged"].mean() if len(sh) else float("nan")
-    ok = col[col["converged"]]
-    bad = ok[ok["defect"] > 1e-3]
-    kmax = sh[sh["converged"]]["phases"].max() if sh["converged"].any() else 0
-    shk = sh[(sh["phases"] == kmax) & sh["converged"]]
-    return (
-        f"*Sensitivity claim.* In the paper's (upright) convention the claim holds, and "
-        f"strongly: the FTLE at T = 1 s is {up1.min():.1f}-{up1.max():.1f} /s (a "
-        f"{np.exp(up1.min()):.0f}- to {np.exp(up1.max()):.0f}-fold growth of a small error "
-        f"per second); {fr_up:.0%} of the delta = {tiny:.0e} members drift 0.1 rad away from "
-        f"the unperturbed run within 5 s (median {t_up:.2f} s). This is the instability of "
-        "an inverted triple pendulum, not a defect of the equations. In the hanging "
-        f"convention the same perturbations stay small ({fr_hg:.0%} diverge) and the 5 s "
-        f"FTLE is {hg5.min():.2f}-{hg5.max():.2f} /s, falling like 1/T as for a stable "
-        "oscillator. *Boundary-value problems and the multiple-phase remedy.* Collocation "
-        f"reports convergence in {col['converged'].mean():.0%} of its members, but "
-        f"{len(bad)} of {len(ok)} converged collocation solutions (Tf = "
-        f"{', '.join(f'{x:g}' for x in sorted(bad['tf'].unique())) or '-'} s) cannot be "
-        "reproduced by forward simulation from their omega(0): the re-simulated end state "
-        f"misses by up to {ok['defect'].max():.2g} (rad, rad/s), because the forward flow "
-        "amplifies the collocation tolerance by exp(FTLE Tf). Single shooting converged in "
-        f"{single:.0%} of its members and multiple shooting (k > 1) in {multi:.0%}; with "
-        f"k = {kmax} phases, {len(shk)} problems converged with phase-by-phase defects "
-        f"<= {shk['defect'].max() if len(shk) else float('nan'):.1g}. So the paper's remedy "
-        "works in the sense that matters (each short phase is well conditioned and its "
-        "solution verifies), but only with many phases, and the solutions are not unique: "
-        "different guesses reach different omega(0) branches."
-    )
+def figure_case(curves: pd.DataFrame) -> str:
+    """The case whose deviation curves are plotted: I-2 (the paper's long run) if present."""
+    cases = sorted(curves["case"].unique())
+    return "I-2" if "I-2" in cases else (cases[0] if cases else "none")
+
+
+def _conclusion(up1, t_ref, hg5, up_tiny, hg_tiny, tiny, sh, col) -> str:
+    parts = []
+    if len(up1):
+        fr_up = up_tiny["t_exceed"].notna().mean()
+        t_up = up_tiny["t_exceed"].median()
+        verdict = "holds, and strongly" if up1.min() > 1.0 and fr_up > 0.5 else "holds weakly"
+        parts.append(
+            f"*Sensitivity claim.* In the paper's (upright) convention the claim {verdict}: "
+            f"the FTLE at T = {t_ref:g} s is {up1.min():.1f}-{up1.max():.1f} /s (a small "
+            f"error grows {np.exp(up1.min() * t_ref):.0f}- to {np.exp(up1.max() * t_ref):.0f}"
+            f"-fold over {t_ref:g} s); {fr_up:.0%} of the delta = {tiny:.0e} members drift "
+            f"0.1 rad away from the unperturbed run within the horizon (median {t_up:.2f} s). "
+            "This is the instability of an inverted triple pendulum, not a defect of the "
+            "equations."
+        )
+    if len(hg5):
+        fr_hg = hg_tiny["t_exceed"].notna().mean()
+        parts.append(
+            f"In the hanging convention {fr_hg:.0%} of the same perturbations diverge and the "
+            f"longest-horizon FTLE is {hg5.min():.2f}-{hg5.max():.2f} /s (a stable oscillator's "
+            "FTLE falls like 1/T)."
+        )
+    if len(col) or len(sh):
+        single = sh[sh["phases"] == 1]["converged"].mean() if len(sh) else float("nan")
+        multi = sh[sh["phases"] > 1]["converged"].mean() if len(sh) else float("nan")
+        ok = col[col["converged"]]
+        bad = ok[ok["defect"] > VERIFIED_DEFECT]
+        kmax = sh[sh["converged"]]["phases"].max() if len(sh) and sh["converged"].any() else 0
+        shk = sh[(sh["phases"] == kmax) & sh["converged"]]
+        text = (
+            "*Boundary-value problems and the multiple-phase remedy.* Collocation reports "
+            f"convergence in {col['converged'].mean():.0%} of its members, but {len(bad)} of "
+            f"{len(ok)} converged collocation solutions (Tf = "
+            f"{', '.join(f'{x:g}' for x in sorted(bad['tf'].unique())) or '-'} s) cannot be "
+            "reproduced by forward simulation from their omega(0): the re-simulated end state "
+            f"misses by up to {ok['defect'].max():.2g} (rad, rad/s), because the forward flow "
+            "amplifies the collocation tolerance by exp(FTLE Tf). Single shooting converged in "
+            f"{single:.0%} of its members and multiple shooting (k > 1) in {multi:.0%}. "
+        )
+        if kmax > 1:
+            text += (
+                f"With k = {kmax} phases, {len(shk)} problems converged with phase-by-phase "
+                f"defects <= {shk['defect'].max():.1g}: the paper's remedy works where it "
+                "converges (each short phase is well conditioned and its solution verifies), "
+                "but it needs many phases, and the solutions are not unique: different "
+                "guesses reach different omega(0) branches."
+            )
+        else:
+            text += "No multiple-shooting member converged: the remedy did not help here."
+        parts.append(text)
+    return " ".join(parts)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -299,8 +329,9 @@ def main(argv: list[str] | None = None) -> int:
     mb = json.loads(Path(a.bvp_metrics).read_text())
     with atomic_dir(a.out) as tmp:
         d = Path(tmp)
+        case = figure_case(tables["curves"])
         for g, label in (("initial", "delta"), ("torque", "tau"), ("body", "rel")):
-            fig_deviation(tables["curves"], g, "I-2", label, d / f"grids_{g}_I-2.png", a.dpi)
+            fig_deviation(tables["curves"], g, case, label, d / f"grids_{g}_{case}.png", a.dpi)
         fig_ftle(ftle, d / "grids_ftle.png", a.dpi)
         fig_bvp(bvp, d / "grids_bvp.png", a.dpi)
         (d / "grids.md").write_text(build_markdown(tables, ftle, bvp, m, mb))
