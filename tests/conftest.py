@@ -6,11 +6,19 @@ integrator test compares against the same eight trajectories.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import arm3
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# The box is shared and noisy: a per-example deadline would make timing, not behaviour, fail
+# a test. CI runs the same examples every time (derandomize) so a red build is reproducible.
+settings.register_profile("project", deadline=None)
+settings.register_profile("ci", deadline=None, derandomize=True, database=None)
+settings.load_profile("ci" if os.environ.get("CI") else "project")
 
 REF_TOL = 1e-12  # scipy DOP853 rtol = atol for the reference trajectories
 
