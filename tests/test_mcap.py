@@ -80,6 +80,7 @@ def test_writer_roundtrip_and_determinism(tmp_path):
 def test_ivp_stage_mcap_matches_parquet(tmp_path):
     raw = yaml.safe_load((ROOT / "params.yaml").read_text())
     raw["ivp"]["cases"] = {"I-1": raw["ivp"]["cases"]["I-1"]}
+    raw["grids"]["cases"] = ["I-1"]  # grid case ids must exist in ivp.cases
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(raw))
     o = tmp_path
     subprocess.run(
