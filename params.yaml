@@ -2,7 +2,9 @@
 # Angles may be written as pi-expressions: pi/4, 3pi/4. Units: SI (m, kg, s, rad, N m).
 
 study:
-  record_wall_time: true   # false: wall_s is NaN and every parquet/MCAP output is byte-reproducible
+  record_wall_time: false  # false (default): wall_s is NaN and two clean repros are byte-identical;
+                           # true: wall_s holds wall times [s], and runs then differ in wall_s (and the
+                           # MCAP row summaries) only
   mcap: true               # write one MCAP log per paper-case run under data/mcap/
 
 body:                      # the paper's values (section II.A); the convention is chosen per run

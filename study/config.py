@@ -131,14 +131,14 @@ class StudySettings:
     """``study``: record_wall_time (false makes every output byte-reproducible);
     mcap (write MCAP logs)."""
 
-    record_wall_time: bool = True
+    record_wall_time: bool = False
     mcap: bool = True
 
 
 def validate_study(raw: dict, path: str) -> StudySettings:
     raw = mapping(raw, path, {"record_wall_time", "mcap"})
     return StudySettings(
-        record_wall_time=boolean(raw.get("record_wall_time", True), f"{path}.record_wall_time"),
+        record_wall_time=boolean(raw.get("record_wall_time", False), f"{path}.record_wall_time"),
         mcap=boolean(raw.get("mcap", True), f"{path}.mcap"),
     )
 
