@@ -25,6 +25,8 @@ stages:
       - study/io.py
       - study/mcap_log.py
       - study/fmu_run.py
+      - study/bvp.py
+      - study/grids/config.py
     params:
       - study
       - body
@@ -54,6 +56,7 @@ stages:
       - study/io.py
       - study/mcap_log.py
       - study/fmu_run.py
+      - study/grids/config.py
     params:
       - study
       - body
@@ -84,6 +87,7 @@ stages:
       - data/tables/bvp.parquet
       - data/tables/bvp_trajectories.parquet
       - data/report_grids
+      - study/grids/config.py
     params:
       - study
       - body
@@ -139,6 +143,13 @@ stages:
       - study/config.py
       - study/io.py
       - study/fmu_run.py
+      - study/cases.py
+      - study/grids/compute.py
+      - study/grids/engine.py
+      - study/grids/fmu_check.py
+      - study/grids/members.py
+      - study/grids/stage.py
+      - study/mcap_log.py
     params:
       - study
       - body
