@@ -78,6 +78,7 @@ stages:
     deps:
       - fmu_src/arm3
       - study/stage_report.py
+      - study/bvp.py
       - study/report.py
       - study/figures.py
       - study/config.py
@@ -169,6 +170,7 @@ stages:
     deps:
       - fmu_src/arm3
       - study/grids/report.py
+      - study/bvp.py
       - study/io.py
       - data/tables/grids
       - data/tables/ftle.parquet

@@ -41,6 +41,12 @@ MAX_STEP = 5.0  # [rad, rad/s] cap on one Newton update's largest component (a t
 LINE_SEARCH = 4  # reductions by 4 before the iteration gives up
 
 
+# [rad, rad/s] worst FMU continuity defect for a converged solution to count as verified: it
+# survives phase-by-phase forward re-simulation to within a milliradian, so it is a real
+# trajectory of the model (collocation at tol 1e-6 verifies to ~4e-4 on the 1 s rows).
+VERIFIED_DEFECT = 1e-3
+
+
 @dataclass(frozen=True)
 class BvpProblem:
     """theta(t0) = theta0, theta(tf) = thetaf [rad], unforced; guess on n mesh points."""

@@ -20,20 +20,27 @@ _COLORS = ("tab:blue", "tab:orange", "tab:green")
 def plot_runs(runs: list[tuple[str, pd.DataFrame, str]], title: str, path: Path, dpi: int) -> Path:
     """Two panels (A: theta [rad], B: omega [rad/s] against t [s]) of one or more runs.
 
-    ``runs`` holds (label, frame with t/theta*/omega* columns, line style); the first run
-    is drawn solid, later ones in their style for comparison.
+    ``runs`` holds (label, frame with t/theta*/omega* columns, line style). Colour encodes
+    the segment and line style the run, with one legend for each below the panels, so long
+    run labels (solver verdicts) never squeeze the axes.
     """
-    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
-    for label, df, style in runs:
+    from matplotlib.lines import Line2D
+
+    height = 3.8 + 0.22 * len(runs)
+    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(10, height), constrained_layout=True)
+    for _, df, style in runs:
         for i in range(3):
             kw = {"color": _COLORS[i], "linestyle": style, "linewidth": 1.4}
-            ax_a.plot(df["t"], df[_THETA[i]], label=f"θ{i + 1} {label}", **kw)
-            ax_b.plot(df["t"], df[_OMEGA[i]], label=f"ω{i + 1} {label}", **kw)
+            ax_a.plot(df["t"], df[_THETA[i]], **kw)
+            ax_b.plot(df["t"], df[_OMEGA[i]], **kw)
     ax_a.set(xlabel="t [s]", ylabel="θ [rad]", title="(A) angular displacement")
     ax_b.set(xlabel="t [s]", ylabel="ω [rad/s]", title="(B) angular velocity")
     for ax in (ax_a, ax_b):
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, ncol=len(runs))
+    segments = [Line2D([], [], color=c, lw=2) for c in _COLORS]
+    ax_a.legend(segments, ["segment 1", "segment 2", "segment 3"], fontsize=7, loc="best")
+    styles = [Line2D([], [], color="black", linestyle=s, lw=1.4) for _, _, s in runs]
+    fig.legend(styles, [label for label, _, _ in runs], loc="outside lower center", fontsize=8)
     fig.suptitle(title, fontsize=10)
     with atomic_path(path) as tmp:
         # A fixed Software key and no date keep the PNG reproducible.

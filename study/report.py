@@ -9,6 +9,8 @@ import arm3
 import numpy as np
 import pandas as pd
 
+from study.bvp import VERIFIED_DEFECT
+
 
 def _f(v, fmt=".3g") -> str:
     return "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, fmt)
@@ -155,6 +157,20 @@ def ivp_section(ivp: pd.DataFrame, cases) -> str:
     )
 
 
+def _bvp_verdict(g: pd.DataFrame) -> str:
+    """Our outcome for one Table II row: the methods whose solution verified, if any."""
+    ok = g[g.converged & (g.defect <= VERIFIED_DEFECT)]
+    if len(ok):
+        names = sorted(
+            m if m != "multiple_shooting" else f"multiple k={k}"
+            for m, k in zip(ok.method, ok.phases)
+        )
+        return "solved (" + ", ".join(names) + ")"
+    if g.converged.any():
+        return "no verified solution (collocation converges, forward re-simulation misses)"
+    return "no solution found"
+
+
 def bvp_section(bvp: pd.DataFrame, cases) -> str:
     """Table II replication, solver comparison, guess dependence, singularity evidence."""
     rows = []
@@ -163,7 +179,12 @@ def bvp_section(bvp: pd.DataFrame, cases) -> str:
         cells = {}
         for r in g.itertuples():
             key = r.method if r.method != "multiple_shooting" else f"multiple k={r.phases}"
-            ok = "yes" if r.converged else "no"
+            if not r.converged:
+                ok = "no"
+            elif r.defect <= VERIFIED_DEFECT:
+                ok = "**verified**"
+            else:
+                ok = "converged, not verified"
             cells[key] = f"{ok}, defect {_f(r.defect)}"
         col = g[g.method == "collocation"]
         w0 = (
@@ -177,6 +198,7 @@ def bvp_section(bvp: pd.DataFrame, cases) -> str:
                 "tf [s]": f"{c.tf:g}",
                 "thetaf [rad]": ", ".join(f"{v:.4g}" for v in c.thetaf),
                 "paper": c.paper or "—",
+                "ours": _bvp_verdict(g),
                 **cells,
                 "collocation omega(0) [rad/s]": w0,
             }

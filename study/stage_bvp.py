@@ -18,7 +18,7 @@ import arm3
 import numpy as np
 import pandas as pd
 
-from study.bvp import BvpSolution, solve_collocation, solve_shooting
+from study.bvp import VERIFIED_DEFECT, BvpSolution, solve_collocation, solve_shooting
 from study.cases import (
     STATE_NAMES,
     bvp_problem,
@@ -150,11 +150,14 @@ def trajectories_frame(items: list[tuple[str, BvpSolution]], ids: list[str]) -> 
 
 
 def metrics(table: pd.DataFrame) -> dict:
-    """DVC metrics of the bvp stage."""
+    """DVC metrics of the bvp stage. A case is *verified* when some converged run also
+    survives the phase-by-phase FMU re-simulation (defect <= VERIFIED_DEFECT)."""
     conv = table[table.converged]
+    verified = conv[conv.defect <= VERIFIED_DEFECT]
     return {
         "cases": int(table["case"].nunique()),
         "cases_solved": int(conv["case"].nunique()),
+        "cases_verified": int(verified["case"].nunique()),
         "runs": int(len(table)),
         "runs_converged": int(len(conv)),
         "max_defect_converged": float(conv.defect.max()) if len(conv) else math.nan,

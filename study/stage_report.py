@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from study.bvp import VERIFIED_DEFECT
 from study.config import load_params
 from study.figures import plot_runs
 from study.io import atomic_dir
@@ -50,14 +51,27 @@ def main(argv: list[str] | None = None) -> int:
             print(f"report: {name}")
         for c in params.bvp.cases:
             runs = []
-            for method, style in (("collocation_k1", "-"), ("shooting_k1", "--")):
-                rid = f"{c.case}_{method}_paper"
-                g = bvp_traj[bvp_traj.run_id == rid]
-                ok = bvp[(bvp.case == c.case) & (bvp.guess == "paper")]
-                if len(g) and g.theta1.notna().any():
-                    conv = ok[ok.mcap == f"{rid}.mcap"].converged
-                    tag = "" if len(conv) and bool(conv.iloc[0]) else " (not converged)"
-                    runs.append((method.split("_")[0] + tag, g, style))
+            styles = {"collocation": "-", "shooting": "--", "multiple_shooting": "-."}
+            rows = bvp[(bvp.case == c.case) & (bvp.guess == "paper")]
+            if rows.converged.any():
+                # Diverged Newton iterates whip to large angles and would set the axis scale.
+                rows = rows[rows.converged]
+            for _, row in rows.sort_values(["method", "phases"]).iterrows():
+                g = bvp_traj[bvp_traj.run_id == row.mcap.removesuffix(".mcap")]
+                if not (len(g) and g.theta1.notna().any()):
+                    continue
+                # A converged solver is not yet a trajectory: say whether the FMU re-simulation
+                # of each phase reproduced it (defect, the same test as the table's).
+                if not row.converged:
+                    tag = "not converged"
+                elif row.defect <= VERIFIED_DEFECT:
+                    tag = f"verified, defect {row.defect:.1g}"
+                else:
+                    tag = f"NOT verified: FMU defect {row.defect:.2g}"
+                label = row.method.replace("_", " ") + (
+                    f" k={row.phases}" if row.phases > 1 else ""
+                )
+                runs.append((f"{label} ({tag})", g, styles.get(row.method, ":")))
             if not runs:
                 continue
             name = f"fig{c.figure or 'X'}_{c.case}.png"

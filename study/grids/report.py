@@ -15,12 +15,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from study.bvp import VERIFIED_DEFECT
 from study.io import atomic_dir
 
 CONV_STYLE = {"upright": "-", "hanging": "--"}
-
-
-VERIFIED_DEFECT = 1e-3  # [rad, rad/s] forward re-simulation defect that counts as a real solution
 
 
 def _plt():
