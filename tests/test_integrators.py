@@ -24,6 +24,10 @@ def test_simulate_matches_dop853_on_table1(table1_refs, case_id, convention):
     assert traj.t == list(case.t_out)  # every output lands exactly on the grid
     err = scaled_error(np.array(traj.y).T, y_ref)
     assert err <= CASE_TOL[case_id], f"{case_id} {convention}: {err:.2e}"
+    # The final state also meets the tolerance in absolute terms (rad, rad/s), even after
+    # the upright whip to ~100 rad/s.
+    end = np.max(np.abs(np.array(traj.y[-1]) - y_ref[:, -1]))
+    assert end <= CASE_TOL[case_id], f"{case_id} {convention}: final-state error {end:.2e}"
 
 
 def _fixed_dopri5(rhs, y0, t_end, n):
