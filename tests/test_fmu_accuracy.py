@@ -99,8 +99,9 @@ def input_signal(tf: float, h: float) -> np.ndarray:
     return sig
 
 
-@pytest.mark.parametrize(("case", "h"), [("I-2", 1e-2), ("I-1", 1e-3)])
-def test_torque_input_python_api(arm3_fmu, case, h):  # noqa: F811
+@pytest.mark.parametrize("convention", ["upright", "hanging"])
+@pytest.mark.parametrize(("case", "h"), [("I-2", 1e-2), ("I-2", 1e-3), ("I-1", 1e-3)])
+def test_torque_input_python_api(arm3_fmu, case, h, convention):  # noqa: F811
     from fmpy import simulate_fmu
 
     tf = TABLE_I[case][0]
@@ -108,13 +109,13 @@ def test_torque_input_python_api(arm3_fmu, case, h):  # noqa: F811
         str(arm3_fmu),
         stop_time=tf,
         output_interval=h,
-        start_values=start_values(case, "upright"),
+        start_values=start_values(case, convention),
         input=input_signal(tf, h),
     )
-    ref = reference(case, "upright", h, True)
+    ref = reference(case, convention, h, True)
     y = np.column_stack([r[s] for s in STATES])
     assert np.max(np.abs(y[-1] - ref[-1])) <= TOLERANCE[case]
-    unforced = reference(case, "upright", h, False)
+    unforced = reference(case, convention, h, False)
     assert np.max(np.abs(ref[-1] - unforced[-1])) > 1e-3  # the torque mattered
     # Energy balance: E(t) - E(0) equals the work the torques did.
     E, W = r["total_energy"], r["work"]
