@@ -171,6 +171,29 @@ def _bvp_verdict(g: pd.DataFrame) -> str:
     return "no solution found"
 
 
+def _multiple_shooting_note(bvp: pd.DataFrame) -> str:
+    """Explain rows where multiple shooting fails although single shooting succeeds."""
+    paper = bvp[bvp.guess == "paper"]
+    single = set(paper[(paper.method == "shooting") & paper.converged].case)
+    failed = paper[
+        (paper.method == "multiple_shooting") & ~paper.converged & paper.case.isin(single)
+    ]
+    if not len(failed):
+        return ""
+    rows = "; ".join(f"{r.case} k={r.phases}: {r.message}" for r in failed.itertuples())
+    return (
+        "**Why multiple shooting can fail where single shooting succeeds** ("
+        + rows
+        + "). The paper's guess is flat (theta = 0, omega = 1 rad/s at every node), so the "
+        "interior nodes of a k-phase problem start far from any trajectory that reaches "
+        "thetaf; the damped Newton iteration then takes short steps and runs out of "
+        "`bvp.max_iter` iterations. Given more iterations it does converge on II-1 "
+        "(tests/test_bvp.py), but to a different solution branch from single shooting's: "
+        "the boundary-value problem has "
+        "several solutions, and which one a solver finds depends on its unknowns and guess."
+    )
+
+
 def bvp_section(bvp: pd.DataFrame, cases) -> str:
     """Table II replication, solver comparison, guess dependence, singularity evidence."""
     rows = []
@@ -247,6 +270,8 @@ def bvp_section(bvp: pd.DataFrame, cases) -> str:
             "single shooting fails from the paper's guess (omega = 1 rad/s), Newton wanders to "
             "whipping branches; this mirrors the paper's 'No Solution' rows, but we also fail "
             "on rows the paper solved, and we do solve II-5 by collocation.",
+            "",
+            _multiple_shooting_note(bvp),
             "",
             "**Does the solution depend on the guess?** Collocation from the extra constant "
             "guesses of `params.yaml` (`bvp.guesses`):",

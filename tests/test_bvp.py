@@ -73,3 +73,16 @@ def test_problem_validates_its_fields():
         BvpProblem((0, 0, 0), (0, 0, 0), t0=1.0, tf=1.0, n=10)
     with pytest.raises(ValueError, match="n must"):
         BvpProblem((0, 0, 0), (0, 0, 0), t0=0.0, tf=1.0, n=1)
+
+
+def test_ii1_has_several_solutions_multiple_shooting_finds_another_branch(shoot):
+    """The report's explanation of II-1: from the paper's flat guess, 8-phase shooting needs
+    more than the default 12 Newton iterations and then converges to a different solution,
+    which is a genuine trajectory (checked against DOP853 at 1e-12)."""
+    stalled = solve_shooting(II1, P, phases=8, tol=1e-9, max_iter=12)
+    assert not stalled.converged and "12 iterations" in stalled.message
+    other = solve_shooting(II1, P, phases=8, tol=1e-9, max_iter=40)
+    assert other.converged, other.message
+    assert np.max(np.abs(other.omega0 - shoot.omega0)) > 1.0  # a different branch
+    end = dop853(np.concatenate([II1.theta0, other.omega0]), II1.t0, II1.tf)
+    assert np.max(np.abs(end[:3] - np.array(II1.thetaf))) < 1e-7
