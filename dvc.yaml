@@ -116,6 +116,7 @@ stages:
       - study/io.py
       - study/mcap_log.py
       - study/fmu_run.py
+      - study/cases.py
     params:
       - study
       - body

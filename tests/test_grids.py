@@ -200,11 +200,17 @@ def test_any_member_can_be_regenerated_as_mcap(small, local_results, tmp_path):
             row = df.set_index("member").loc[m]
             name = f"{g}_{row['case']}_{row['convention']}_member{m}.mcap"
             with open(tmp_path / g / name, "rb") as f:
+                reader = make_reader(f, validate_crcs=True)
                 states = [
                     json.loads(msg.data)
-                    for _, ch, msg in make_reader(f, validate_crcs=True).iter_messages()
+                    for _, ch, msg in reader.iter_messages()
                     if ch.topic == f"/grid/{g}/state"
                 ]
+                meta = {m.name: m.metadata for m in reader.iter_metadata()}["run"]
+            assert json.loads(meta["member"]) == str(m)
+            assert "numpy" in json.loads(meta["package_versions"])
+            assert json.loads(meta["solver"])["integrator"] == "arm3.batch.rk4"
+            assert json.loads(meta["git_revision"])
             last = states[-1]
             assert last["t"] == pytest.approx(small.initial.horizon if g == "initial" else 0.2)
             for n in ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3"):

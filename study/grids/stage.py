@@ -154,6 +154,7 @@ def member_mcaps(s, ms, df, body, groups, out_dir: Path) -> list[dict]:
     picks of the grid are integrated in one RK4 batch, since a separate call per group of 2-4
     columns costs ~1 s each in numpy overhead. Returns the index rows (file, grid, case, ...).
     """
+    from study.cases import git_revision, package_versions
     from study.mcap_log import write_trajectory_mcap
 
     from .engine import Task, integrate, output_times
@@ -194,6 +195,15 @@ def member_mcaps(s, ms, df, body, groups, out_dir: Path) -> list[dict]:
     Y, _ = integrate(task)
     stride = max(1, int(round(0.05 / s.output_interval)))  # 20 frames/s: small files
     by_member = df.set_index("member")
+    common = {
+        "solver": {
+            "integrator": "arm3.batch.rk4",
+            "dt_s": s.dt,
+            "frame_interval_s": stride * s.output_interval,
+        },
+        "package_versions": package_versions(),
+        "git_revision": git_revision(),
+    }
     rows = []
     for case, conv, pick, cols, offset in placed:
         for rank, col in [("reference", None)] + list(pick.items()):
@@ -209,7 +219,7 @@ def member_mcaps(s, ms, df, body, groups, out_dir: Path) -> list[dict]:
                 t=t[::stride],
                 y=Y[::stride, :, c].T,
                 p=p,
-                metadata={k: str(v) for k, v in meta.items()},
+                metadata={**{k: str(v) for k, v in meta.items()}, **common},
                 topic_prefix=f"/grid/{g}",
             )
             rows.append({"file": name, **meta})
