@@ -78,6 +78,11 @@ def test_repro_runs_every_stage_and_writes_outputs(clone):
 
     cols = {f"{n}_f": n for n in ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3")}
     check_mcap_against_rows(repo / "data/mcap/ivp", ivp, cols)
+    # BVP logs: the last logged state is the solution's end state in the trajectory table.
+    last = pd.read_parquet(repo / "data/tables/bvp_trajectories.parquet").groupby("run_id").last()
+    runs = [m.removesuffix(".mcap") for m in bvp.mcap]
+    bvp_f = bvp.assign(**{col: last.loc[runs, n].to_numpy() for col, n in cols.items()})
+    check_mcap_against_rows(repo / "data/mcap/bvp", bvp_f, cols)
 
 
 def test_second_repro_is_a_noop(clone):
