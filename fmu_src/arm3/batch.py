@@ -286,8 +286,41 @@ def dopri5(
     non-finite, the step size underflows or ``max_steps`` is exceeded.
     """
     Y, t_out = _check_inputs(y0, t_out)
-    out = np.empty((len(t_out),) + Y.shape)
-    out[0] = Y
+    out, n_acc, n_rej = dopri5_columns(
+        lambda t, y: batch_rhs(t, y, _torque(tau, t), k),
+        Y,
+        t_out,
+        rtol=rtol,
+        atol=atol,
+        h0=h0,
+        max_steps=max_steps,
+        name="batch dopri5",
+    )
+    return BatchResult(t_out, out, n_acc, n_rej)
+
+
+def dopri5_columns(
+    f: Callable[[float, np.ndarray], np.ndarray],
+    z0: np.ndarray,
+    t_out: np.ndarray,
+    *,
+    rtol: float,
+    atol: float,
+    h0: float,
+    max_steps: int,
+    name: str,
+) -> tuple[np.ndarray, int, int]:
+    """The vectorized DOPRI5 driver behind ``dopri5`` and ``variational.stm_dopri5``.
+
+    Integrates dz/dt = f(t, z) for states z of shape (d, N), columns being members, with
+    one step size for all: a step is accepted when the worst column's RMS error norm is
+    <= 1. Returns (z at every ``t_out``, shape (n_out, d, N); accepted; rejected steps).
+    Raises RuntimeError naming ``name`` for a non-finite derivative (with the columns), an
+    underflowing step or more than ``max_steps`` steps.
+    """
+    Z = z0
+    out = np.empty((len(t_out),) + Z.shape)
+    out[0] = Z
     t, h = float(t_out[0]), float(h0)
     n_acc = n_rej = 0
     for i in range(1, len(t_out)):
@@ -295,44 +328,28 @@ def dopri5(
         while t < t_end:
             last = h >= (t_end - t) * (1 - 1e-12)
             s = t_end - t if last else h
-            f = batch_rhs
-            k1 = f(t, Y, _torque(tau, t), k)
+            k1 = f(t, Z)
             if not np.all(np.isfinite(k1)):
                 bad = np.flatnonzero(~np.all(np.isfinite(k1), axis=0))
                 raise RuntimeError(
-                    f"batch dopri5: non-finite derivative at t={t!r} s for member(s) "
+                    f"{name}: non-finite derivative at t={t!r} s for member(s) "
                     f"{bad[:10].tolist()} (a NaN or infinite torque or state)"
                 )
-            k2 = f(t + C2 * s, Y + s * (A21 * k1), _torque(tau, t + C2 * s), k)
-            k3 = f(t + C3 * s, Y + s * (A31 * k1 + A32 * k2), _torque(tau, t + C3 * s), k)
-            k4 = f(
-                t + C4 * s,
-                Y + s * (A41 * k1 + A42 * k2 + A43 * k3),
-                _torque(tau, t + C4 * s),
-                k,
-            )
-            k5 = f(
-                t + C5 * s,
-                Y + s * (A51 * k1 + A52 * k2 + A53 * k3 + A54 * k4),
-                _torque(tau, t + C5 * s),
-                k,
-            )
-            k6 = f(
-                t + s,
-                Y + s * (A61 * k1 + A62 * k2 + A63 * k3 + A64 * k4 + A65 * k5),
-                _torque(tau, t + s),
-                k,
-            )
-            Y1 = Y + s * (B1 * k1 + B3 * k3 + B4 * k4 + B5 * k5 + B6 * k6)
-            k7 = f(t + s, Y1, _torque(tau, t + s), k)
+            k2 = f(t + C2 * s, Z + s * (A21 * k1))
+            k3 = f(t + C3 * s, Z + s * (A31 * k1 + A32 * k2))
+            k4 = f(t + C4 * s, Z + s * (A41 * k1 + A42 * k2 + A43 * k3))
+            k5 = f(t + C5 * s, Z + s * (A51 * k1 + A52 * k2 + A53 * k3 + A54 * k4))
+            k6 = f(t + s, Z + s * (A61 * k1 + A62 * k2 + A63 * k3 + A64 * k4 + A65 * k5))
+            Z1 = Z + s * (B1 * k1 + B3 * k3 + B4 * k4 + B5 * k5 + B6 * k6)
+            k7 = f(t + s, Z1)
             err = s * (E1 * k1 + E3 * k3 + E4 * k4 + E5 * k5 + E6 * k6 + E7 * k7)
-            sc = atol + rtol * np.maximum(np.abs(Y), np.abs(Y1))
+            sc = atol + rtol * np.maximum(np.abs(Z), np.abs(Z1))
             en = float(np.max(np.sqrt(np.mean((err / sc) ** 2, axis=0))))
             if not np.isfinite(en):
-                en = 1e10
+                en = 1e10  # overflow: reject and shrink
             if en <= 1.0:
                 t = t_end if last else t + s
-                Y = Y1
+                Z = Z1
                 n_acc += 1
                 fac = 5.0 if en == 0 else min(5.0, max(0.2, 0.9 * en**-0.2))
                 h = max(h, s * fac) if last else s * fac
@@ -340,6 +357,6 @@ def dopri5(
                 n_rej += 1
                 h = s * max(0.2, 0.9 * en**-0.2)
             if h < 1e-14 * max(1.0, abs(t)) or n_acc + n_rej > max_steps:
-                raise RuntimeError(f"batch dopri5 failed at t={t!r} s (h={h!r} s)")
-        out[i] = Y
-    return BatchResult(t_out, out, n_acc, n_rej)
+                raise RuntimeError(f"{name} failed at t={t!r} s (h={h!r} s)")
+        out[i] = Z
+    return out, n_acc, n_rej

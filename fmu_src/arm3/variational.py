@@ -15,8 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import integrators as _t
-from .batch import TorqueFn, batch_rhs
+from .batch import TorqueFn, _torque, batch_rhs, dopri5_columns
 from .dynamics import Coefficients
 
 _H_CS = 1e-30  # complex step; any h << sqrt(eps) works, since no difference is taken
@@ -77,10 +76,6 @@ class StmResult:
     phi: np.ndarray
     n_steps: int
     n_rejected: int = 0
-
-
-def _torque(tau, t):
-    return tau(t) if callable(tau) else tau
 
 
 def _prepare(y0, t_out):
@@ -155,50 +150,16 @@ def stm_dopri5(
     """
     t_out, Z, n = _prepare(y0, t_out)
     k = _tile_coefficients(k, 6)
-    out = np.empty((len(t_out),) + Z.shape)
-    out[0] = Z
-    t, h = float(t_out[0]), float(h0)
-    n_acc = n_rej = 0
-
-    def f(s, z):
-        return _aug_rhs(s, z, _torque(tau, s), k, n)
-
-    for i in range(1, len(t_out)):
-        t_end = float(t_out[i])
-        while t < t_end:
-            last = h >= (t_end - t) * (1 - 1e-12)
-            s = t_end - t if last else h
-            k1 = f(t, Z)
-            k2 = f(t + _t.C2 * s, Z + s * (_t.A21 * k1))
-            k3 = f(t + _t.C3 * s, Z + s * (_t.A31 * k1 + _t.A32 * k2))
-            k4 = f(t + _t.C4 * s, Z + s * (_t.A41 * k1 + _t.A42 * k2 + _t.A43 * k3))
-            k5 = f(
-                t + _t.C5 * s,
-                Z + s * (_t.A51 * k1 + _t.A52 * k2 + _t.A53 * k3 + _t.A54 * k4),
-            )
-            k6 = f(
-                t + s,
-                Z + s * (_t.A61 * k1 + _t.A62 * k2 + _t.A63 * k3 + _t.A64 * k4 + _t.A65 * k5),
-            )
-            Z1 = Z + s * (_t.B1 * k1 + _t.B3 * k3 + _t.B4 * k4 + _t.B5 * k5 + _t.B6 * k6)
-            k7 = f(t + s, Z1)
-            err = s * (_t.E1 * k1 + _t.E3 * k3 + _t.E4 * k4 + _t.E5 * k5 + _t.E6 * k6 + _t.E7 * k7)
-            sc = atol + rtol * np.maximum(np.abs(Z), np.abs(Z1))
-            en = float(np.max(np.sqrt(np.mean((err / sc) ** 2, axis=0))))
-            if not np.isfinite(en):
-                en = 1e10
-            if en <= 1.0:
-                t = t_end if last else t + s
-                Z = Z1
-                n_acc += 1
-                fac = 5.0 if en == 0 else min(5.0, max(0.2, 0.9 * en**-0.2))
-                h = max(h, s * fac) if last else s * fac
-            else:
-                n_rej += 1
-                h = s * max(0.2, 0.9 * en**-0.2)
-            if h < 1e-14 * max(1.0, abs(t)) or n_acc + n_rej > max_steps:
-                raise RuntimeError(f"stm_dopri5 failed at t={t!r} s (h={h!r} s)")
-        out[i] = Z
+    out, n_acc, n_rej = dopri5_columns(
+        lambda s, z: _aug_rhs(s, z, _torque(tau, s), k, n),
+        Z,
+        t_out,
+        rtol=rtol,
+        atol=atol,
+        h0=h0,
+        max_steps=max_steps,
+        name="stm_dopri5",
+    )
     return _unpack(t_out, out, n, n_acc, n_rej)
 
 
