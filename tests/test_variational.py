@@ -132,3 +132,16 @@ def test_bad_inputs_name_the_variable():
         v.stm_dopri5(k, np.zeros((6, 1)), [1, 0])
     with pytest.raises(ValueError, match="T"):
         v.ftle(np.eye(6)[:, :, None], 0.0)
+
+
+def test_jacobian_takes_a_torque_triple_for_every_member_even_when_n_is_3():
+    """A (3,) tau means (shoulder, elbow, wrist) for all members, as in batch_rhs; with
+    N = 3 numpy broadcasting alone would hand member j torque tau_j on every joint."""
+    from arm3.batch import batch_coefficients, batch_rhs
+    from arm3.variational import jacobian
+
+    k = batch_coefficients([arm3.ArmParameters()] * 3)
+    Y = np.random.default_rng(1).normal(size=(6, 3))
+    tau = np.array([0.3, -0.2, 0.1])
+    f, _ = jacobian(0.0, Y, tau, k)
+    np.testing.assert_allclose(f, batch_rhs(0.0, Y, tau, k), rtol=1e-13, atol=1e-13)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .batch import TorqueFn, _torque, batch_rhs, dopri5_columns
+from .batch import TorqueFn, _joint_torques, _torque, batch_rhs, dopri5_columns
 from .dynamics import Coefficients
 
 _H_CS = 1e-30  # complex step; any h << sqrt(eps) works, since no difference is taken
@@ -45,7 +45,8 @@ def jacobian(
     n = Y.shape[1]
     Yc = (Y[:, None, :] + 1j * _H_CS * np.eye(6)[:, :, None]).reshape(6, 6 * n)
     if np.ndim(tau):
-        tau = np.tile(np.broadcast_to(tau, (3, n)), (1, 6))
+        # (3,) is one triple for all members, as in batch_rhs, even when N == 3.
+        tau = np.tile(np.broadcast_to(_joint_torques(tau), (3, n)), (1, 6))
     kc = k if tiled else _tile_coefficients(k, 6)
     f = batch_rhs(t, Yc, tau, kc).reshape(6, 6, n)
     # Every column holds f(Y) in its real part; column 0's is as good as any.
