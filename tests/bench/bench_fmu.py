@@ -155,7 +155,7 @@ def main(argv=None) -> int:
     out_vrs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
     t_unzip, unzipdir = median_time(lambda: extract(str(fmu), unzipdir=tempfile.mkdtemp()), r)
 
-    def raw(read_outputs: bool):
+    def raw(read_outputs: bool, steps: int = n):
         def run():
             s = FMU2Slave(
                 guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="Arm3", instanceName="bench"
@@ -164,7 +164,7 @@ def main(argv=None) -> int:
             s.setupExperiment(startTime=0.0)
             s.enterInitializationMode()
             s.exitInitializationMode()
-            for k in range(n):
+            for k in range(steps):
                 s.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
                 if read_outputs:
                     s.getReal(out_vrs)
@@ -173,16 +173,7 @@ def main(argv=None) -> int:
 
         return run
 
-    def instantiate_only():
-        s = FMU2Slave(
-            guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="Arm3", instanceName="bench"
-        )
-        s.instantiate()
-        s.setupExperiment(startTime=0.0)
-        s.enterInitializationMode()
-        s.exitInitializationMode()
-        s.terminate()
-        s.freeInstance()
+    instantiate_only = raw(False, steps=0)  # the same life cycle with no doStep
 
     fmu_tol = float(next(v.start for v in md.modelVariables if v.name == "rtol"))
     tol = arm3.Tolerances(rtol=fmu_tol, atol=fmu_tol)
