@@ -28,8 +28,7 @@ from arm3 import (
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Slave, Real
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
 
-# References to the entry script's globals (see arm3_fmu.py); never read.
-KEEPALIVE: list = []
+from arm3_fmu_workarounds import on_instantiate
 
 STATE_FORMAT = "arm3-fmu-state/1"
 DEFAULT_TOL = 1e-11  # rtol = atol of the internal integrator (see VARIABLES)
@@ -242,6 +241,7 @@ class Arm3(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        on_instantiate(self.resources, self.modelName)  # pythonfmu 0.7 wrapper bugs
         self._values = {v.name: v.start for v in VARIABLES if v.name not in DERIVED_NAMES}
         self._initialized = False
         self._t0 = 0.0

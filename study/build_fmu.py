@@ -3,7 +3,8 @@
     python -m study.build_fmu --out data/fmu/Arm3.fmu
 
 The FMU bundles ``fmu_src/arm3`` (the model library, unchanged), the slave
-``arm3_fmu_slave.py`` and its entry script ``arm3_fmu.py`` in ``resources/``. The zip is
+``arm3_fmu_slave.py``, its entry script ``arm3_fmu.py`` and ``arm3_fmu_workarounds.py`` (for
+pythonfmu 0.7 wrapper bugs) in ``resources/``. The zip is
 rewritten with sorted entries and fixed timestamps, and the GUID is a hash of the contents,
 so identical sources give an identical FMU.
 """
@@ -24,6 +25,7 @@ from study.fmu_xml import finish_model_description
 FMU_SRC = Path(__file__).resolve().parent.parent / "fmu_src"
 ENTRY_SCRIPT = "arm3_fmu.py"
 SLAVE_MODULE = "arm3_fmu_slave"
+WORKAROUNDS = "arm3_fmu_workarounds.py"  # pythonfmu 0.7 wrapper fixes
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 
 
@@ -50,7 +52,7 @@ def build_fmu(out: Path, *, src: Path = FMU_SRC) -> Path:
         raw = FmuBuilder.build_FMU(
             src / ENTRY_SCRIPT,
             dest=Path(tmp) / "Arm3.fmu",
-            project_files=[src / "arm3", src / f"{SLAVE_MODULE}.py"],
+            project_files=[src / "arm3", src / f"{SLAVE_MODULE}.py", src / WORKAROUNDS],
             needsExecutionTool=False,
             canHandleVariableCommunicationStepSize=True,
             canGetAndSetFMUstate=True,

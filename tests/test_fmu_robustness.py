@@ -4,6 +4,9 @@ whose exit code the test checks (a crash inside the FMU must not take pytest dow
 from __future__ import annotations
 
 import json
+import os
+import re
+import shutil
 import subprocess
 import sys
 
@@ -146,6 +149,7 @@ unzipdir, md = extracted(sys.argv[1])
 outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
 proc = psutil.Process()
 rss = {}
+path0 = len(sys.path)
 for i in range(1000):
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="Arm3",
                     instanceName=f"cycle{i}")
@@ -160,7 +164,32 @@ for i in range(1000):
     fmu.freeInstance()
     if i in (49, 999):
         rss[i] = proc.memory_info().rss
+rss["sys_path_growth"] = len(sys.path) - path0
 print(json.dumps(rss))
+"""
+
+# One instance under valgrind. "control" takes the exit guard of arm3_fmu_workarounds away
+# again, to show that valgrind does see the wrapper's use-after-free when it is unguarded.
+EXIT_CHILD = r"""
+import atexit, sys
+from fmpy.fmi2 import FMU2Slave
+from study.fmu_run import extracted
+
+unzipdir, md = extracted(sys.argv[1])
+fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="Arm3",
+                instanceName="exit")
+fmu.instantiate()
+fmu.setupExperiment(startTime=0.0)
+fmu.enterInitializationMode()
+fmu.exitInitializationMode()
+fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e-3)
+fmu.terminate()
+fmu.freeInstance()
+workarounds = sys.modules["arm3_fmu_workarounds"]
+assert workarounds._LIBRARIES, "the exit guard was not installed"
+if sys.argv[2] == "control":
+    atexit.unregister(workarounds._empty_guards)
+print("ran")
 """
 
 
@@ -188,6 +217,37 @@ def test_1000_instantiations_do_not_leak_or_crash(arm3_fmu):  # noqa: F811
     )
     assert r.returncode == 0, r.stderr[-6000:]
     rss = json.loads(r.stdout.strip().splitlines()[-1])
+    assert rss["sys_path_growth"] <= 1  # the wrapper inserts resources/ once per instance
     growth_mb = (rss["999"] - rss["49"]) / 2**20
     print(f"RSS growth over cycles 50..1000: {growth_mb:.2f} MB")
     assert growth_mb <= 20.0
+
+
+def _invalid_accesses_in(log: str, function: str) -> int:
+    """How many of valgrind's invalid read/write reports have ``function`` in their stack."""
+    blocks = re.split(r"==\d+== \n", log)
+    return sum("Invalid" in b and function in b for b in blocks)
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_exit_has_no_use_after_free_in_the_wrapper(arm3_fmu):  # noqa: F811
+    """pythonfmu 0.7 frees its static interpreter guard twice at exit (arm3_fmu_workarounds)."""
+    env = {**os.environ, "PYTHONMALLOC": "malloc"}
+    runs = {
+        mode: subprocess.Popen(
+            ["valgrind", sys.executable, "-c", EXIT_CHILD, str(arm3_fmu), mode],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
+        for mode in ("guarded", "control")
+    }
+    logs = {}
+    for mode, p in runs.items():
+        out, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err[-6000:]
+        assert out.strip() == "ran", out + err[-3000:]
+        logs[mode] = err
+    assert _invalid_accesses_in(logs["control"], "finalizePythonInterpreter") >= 1
+    assert _invalid_accesses_in(logs["guarded"], "finalizePythonInterpreter") == 0
