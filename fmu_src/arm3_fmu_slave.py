@@ -25,10 +25,9 @@ from arm3 import (
     make_outputs,
     make_rhs,
 )
+from arm3_fmu_workarounds import on_instantiate
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Slave, Real
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
-
-from arm3_fmu_workarounds import on_instantiate
 
 STATE_FORMAT = "arm3-fmu-state/1"
 DEFAULT_TOL = 1e-11  # rtol = atol of the internal integrator (see VARIABLES)
