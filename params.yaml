@@ -303,8 +303,8 @@ ocp:                       # optimal movements (study/ocp; declared in study/par
     height: 1.80           # [m]
     mass: 80.0             # [kg]
     table: de_leva_male    # de Leva 1996, Table 4 (hand: wrist to middle fingertip, the model's
-                           # L3); "winter" applies Table 4.1's wrist-to-knuckle-II hand fractions
-                           # to the fingertip length (docs/anthropometry_sources.md)
+                           # L3); "winter": Winter 2009 with the hand's COM and gyration from de
+                           # Leva's fingertip row (docs/anthropometry_sources.md)
   throw:                   # maximum-range throw, hanging convention, start at rest
     bodies: [paper, adult]
     theta0: [-0.8, 1.2, 0.2]         # [rad] cocked: shoulder extended, elbow flexed, wrist extended

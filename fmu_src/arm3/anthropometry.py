@@ -6,19 +6,29 @@ Source: D. A. Winter, *Biomechanics and Motor Control of Human Movement*, 4th ed
 - **Table 4.1** (after Dempster, 1955): segment mass / total body mass, centre-of-mass
   location / segment length from the proximal end, radius of gyration about the centre of
   mass / segment length;
-- **Figure 4.1** (after Drillis & Contini, 1966): segment lengths / body height H.
+- **Figure 4.1** (Winter's credit: Drillis & Contini, 1966; not the paper's reference [5],
+  Drillis, Contini & Bluestein 1964): segment lengths / body height H.
 
 =========  ==========  ===========  =====================  ======================
 segment    mass / M    length / H   COM / L (proximal)     radius of gyration / L
 =========  ==========  ===========  =====================  ======================
 upper arm  0.028       0.186        0.436                  0.322
 forearm    0.016       0.146        0.430                  0.303
-hand       0.006       0.108        0.506                  0.297
+hand       0.006       0.108        0.3624 (*)             0.235 (*)
 =========  ==========  ===========  =====================  ======================
 
-Table 4.1 measures the hand from the wrist axis to the second knuckle of the middle finger,
-Figure 4.1 from the wrist to the fingertip; the table applies the first's fractions to the
-second's length (as is usual), so the hand's centre of mass sits at 0.506 of 0.108 H.
+(*) of wrist to fingertip, from de Leva (1996); Table 4.1's own hand values, 0.506 and
+0.297, are of wrist to knuckle II.
+
+Table 4.1 measures the hand from the wrist axis to knuckle II of the middle finger, Figure
+4.1 from the wrist to the fingertip, the model's L3. Winter gives no wrist-to-knuckle length,
+so his hand fractions (0.506, 0.297) cannot be applied to L3: doing so (as this module did
+before) puts the hand's centre of mass ~40 % too far out and its inertia about the wrist
+~80 % too high. ``WINTER_2009``'s hand therefore keeps Winter's mass fraction (0.006) and
+length (0.108 H) and takes its centre of mass (0.3624 L3) and radius of gyration (0.235 L3)
+from de Leva (1996)'s wrist-to-fingertip hand (WJC-DAC3, males), the one published row
+measured on the model's own endpoints. ``WINTER_2009_TABLE_4_1_HAND`` keeps Winter's row as
+printed, of its own length. See docs/anthropometry_sources.md.
 
 Each segment becomes the model's point mass m_i = mass fraction * M at z_i = COM fraction
 * L_i with the moment of inertia I_i = m_i (rho_i L_i)^2 about it, which reproduces the
@@ -42,12 +52,6 @@ class SegmentFractions(NamedTuple):
     gyration: float  # radius of gyration about the centre of mass / segment length
 
 
-# Winter (2009), Table 4.1 (mass, COM, radius of gyration) and Figure 4.1 (lengths).
-WINTER_2009: tuple[SegmentFractions, SegmentFractions, SegmentFractions] = (
-    SegmentFractions(mass=0.028, length=0.186, com=0.436, gyration=0.322),  # upper arm
-    SegmentFractions(mass=0.016, length=0.146, com=0.430, gyration=0.303),  # forearm
-    SegmentFractions(mass=0.006, length=0.108, com=0.506, gyration=0.297),  # hand
-)
 # de Leva (1996), Table 4 (as transcribed in three public copies that agree, see
 # docs/anthropometry_sources.md): upper arm SJC-EJC, forearm EJC-WJC and the alternative hand
 # row WJC-DAC3 (wrist joint centre to the tip of the middle finger: the model's own hand, so
@@ -64,18 +68,31 @@ DE_LEVA_1996_FEMALE: tuple[SegmentFractions, SegmentFractions, SegmentFractions]
     SegmentFractions(mass=0.0138, length=264.3 / 1735.0, com=0.4559, gyration=0.257),
     SegmentFractions(mass=0.0056, length=170.1 / 1735.0, com=0.3427, gyration=0.208),
 )
+_DL_HAND = DE_LEVA_1996_MALE[2]  # wrist to middle fingertip
+# Winter (2009), Table 4.1 (mass, COM, radius of gyration) and Figure 4.1 (lengths); the
+# hand's COM and gyration are of wrist to fingertip, from de Leva (1996) (module docstring).
+WINTER_2009: tuple[SegmentFractions, SegmentFractions, SegmentFractions] = (
+    SegmentFractions(mass=0.028, length=0.186, com=0.436, gyration=0.322),  # upper arm
+    SegmentFractions(mass=0.016, length=0.146, com=0.430, gyration=0.303),  # forearm
+    SegmentFractions(mass=0.006, length=0.108, com=_DL_HAND.com, gyration=_DL_HAND.gyration),  # hand
+)
+# Winter's Table 4.1 hand as printed: fractions of wrist to knuckle II (not of L3); length is
+# Figure 4.1's wrist-to-fingertip L3 / H, the length it must NOT be applied to.
+WINTER_2009_TABLE_4_1_HAND = SegmentFractions(mass=0.006, length=0.108, com=0.506, gyration=0.297)
 TABLES = {
     "winter": WINTER_2009,
     "de_leva_male": DE_LEVA_1996_MALE,
     "de_leva_female": DE_LEVA_1996_FEMALE,
 }
-"""The named segment tables of ``ArmParameters.from_anthropometry(table=...)``. Winter's hand
-fractions are of wrist to knuckle II but applied to the wrist-to-fingertip L3 (see the
-module docstring): its hand CoM sits ~40 % too far out; de Leva's hand row has the model's
-own endpoints."""
+"""The named segment tables of ``ArmParameters.from_anthropometry(table=...)``. Every
+fraction is of the length it is applied to: de Leva's hand row has the model's own endpoints
+(wrist to middle fingertip), and Winter's hand borrows that row's centre of mass and gyration
+(see the module docstring)."""
 WINTER_2009_SOURCE = (
     "D. A. Winter, Biomechanics and Motor Control of Human Movement, 4th ed., Wiley 2009: "
-    "Table 4.1 (mass, centre of mass, radius of gyration) and Figure 4.1 (segment lengths)"
+    "Table 4.1 (mass, centre of mass, radius of gyration) and Figure 4.1 (segment lengths); "
+    "hand centre of mass and radius of gyration (wrist to fingertip) from P. de Leva, "
+    "J Biomech 29(9):1223-1230, 1996, Table 4 (males, WJC-DAC3)"
 )
 
 

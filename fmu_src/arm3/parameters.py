@@ -192,9 +192,11 @@ class ArmParameters:
 
         Default table: D. A. Winter, *Biomechanics and Motor Control of Human Movement*, 4th
         ed. (2009), Table 4.1 (segment mass / M: 0.028, 0.016, 0.006; centre of mass from the
-        proximal end / L: 0.436, 0.430, 0.506; radius of gyration about the centre of mass /
-        L: 0.322, 0.303, 0.297) and Figure 4.1 (Drillis & Contini: L / H = 0.186, 0.146,
-        0.108); see ``arm3.anthropometry``. ``table``: a name of ``arm3.anthropometry.TABLES``
+        proximal end / L: 0.436, 0.430; radius of gyration about the centre of mass / L:
+        0.322, 0.303) and Figure 4.1 (L / H = 0.186, 0.146, 0.108); the hand's centre of mass
+        (0.3624 L3) and gyration (0.235 L3) are de Leva's (1996) wrist-to-fingertip values,
+        because Winter's are of wrist to knuckle II, not of L3 (see ``arm3.anthropometry``,
+        docs/anthropometry_sources.md). ``table``: a name of ``arm3.anthropometry.TABLES``
         ("winter", "de_leva_male", "de_leva_female": de Leva 1996, Table 4, whose hand row
         runs from the wrist to the fingertip like L3) or three ``SegmentFractions``. Sets
         L, z, m and I (I_i = m_i (rho_i L_i)^2 about the mass point); ``overrides`` sets any

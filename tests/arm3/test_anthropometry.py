@@ -1,18 +1,40 @@
-"""ArmParameters.from_anthropometry: Winter's (2009) Table 4.1 / Figure 4.1 fractions."""
+"""ArmParameters.from_anthropometry: Winter's (2009) Table 4.1 / Figure 4.1 fractions, with
+the hand's centre of mass and gyration of wrist to fingertip (de Leva 1996)."""
 
 import math
 
 import pytest
 from arm3 import ArmParameters
-from arm3.anthropometry import WINTER_2009, SegmentFractions, segment_values
+from arm3.anthropometry import (
+    WINTER_2009,
+    WINTER_2009_TABLE_4_1_HAND,
+    SegmentFractions,
+    segment_values,
+)
 
 
 def test_winter_table_numbers():
-    # Winter, 4th ed., Table 4.1 (mass, COM from proximal, gyration about COM) + Fig. 4.1.
+    # Winter, 4th ed., Table 4.1 (mass, COM from proximal, gyration about COM) + Fig. 4.1;
+    # the hand's COM and gyration are de Leva's (1996) wrist-to-fingertip (WJC-DAC3) values.
     assert [r.mass for r in WINTER_2009] == [0.028, 0.016, 0.006]
     assert [r.length for r in WINTER_2009] == [0.186, 0.146, 0.108]
-    assert [r.com for r in WINTER_2009] == [0.436, 0.430, 0.506]
-    assert [r.gyration for r in WINTER_2009] == [0.322, 0.303, 0.297]
+    assert [r.com for r in WINTER_2009] == [0.436, 0.430, 0.3624]
+    assert [r.gyration for r in WINTER_2009] == [0.322, 0.303, 0.235]
+    assert WINTER_2009_TABLE_4_1_HAND[2:] == (0.506, 0.297)  # Table 4.1: of wrist-knuckle II
+
+
+def test_winter_hand_is_measured_on_l3():
+    """The hand's COM sits 0.3624 L3 from the wrist: 70.4 mm at 1.80 m, not the 98.4 mm of
+    Table 4.1's wrist-to-knuckle fractions applied to L3 (the old, 40 % too far out hand);
+    the inertia about the wrist is below the old one by the reported factor (1.8)."""
+    p = ArmParameters.from_anthropometry(1.80, 80.0)
+    assert p.z3 == pytest.approx(0.3624 * 0.108 * 1.80, rel=1e-15)
+    assert p.z3 == pytest.approx(0.0704, abs=1e-4)
+    old = segment_values(1.80, 80.0, (*WINTER_2009[:2], WINTER_2009_TABLE_4_1_HAND))
+    assert old["z3"] / p.z3 == pytest.approx(0.506 / 0.3624, rel=1e-14)
+    i_wrist = p.I3 + p.m3 * p.z3**2
+    i_old = old["I3"] + old["m3"] * old["z3"] ** 2
+    assert 1.7 < i_old / i_wrist < 1.9
 
 
 def test_adult_values_by_hand():
@@ -22,6 +44,7 @@ def test_adult_values_by_hand():
     assert p.m2 == pytest.approx(0.016 * 80.0, rel=1e-15)
     assert p.z2 == pytest.approx(0.430 * 0.146 * 1.80, rel=1e-15)
     assert p.I1 == pytest.approx(0.028 * 80.0 * (0.322 * 0.186 * 1.80) ** 2, rel=1e-15)
+    assert p.I3 == pytest.approx(0.006 * 80.0 * (0.235 * 0.108 * 1.80) ** 2, rel=1e-15)
     assert p.convention == "hanging" and p.c1 == 0.1 and p.g == 9.81
 
 

@@ -1,4 +1,6 @@
-"""A draft of the anthropometry fix (issue 18, item 4); arm3.anthropometry is unchanged.
+"""An independent transcription of the anthropometry fix, kept as a test reference for
+``arm3.anthropometry`` (which implements it: de Leva's tables, and Winter's hand with de
+Leva's wrist-to-fingertip centre of mass and gyration).
 
 The bug: a segment table's centre-of-mass and gyration fractions are fractions of the length
 between *that table's* endpoints. Winter's (2009) Table 4.1 measures the hand from the wrist
