@@ -74,7 +74,7 @@ _DL_HAND = DE_LEVA_1996_MALE[2]  # wrist to middle fingertip
 WINTER_2009: tuple[SegmentFractions, SegmentFractions, SegmentFractions] = (
     SegmentFractions(mass=0.028, length=0.186, com=0.436, gyration=0.322),  # upper arm
     SegmentFractions(mass=0.016, length=0.146, com=0.430, gyration=0.303),  # forearm
-    SegmentFractions(mass=0.006, length=0.108, com=_DL_HAND.com, gyration=_DL_HAND.gyration),  # hand
+    SegmentFractions(mass=0.006, length=0.108, com=_DL_HAND.com, gyration=_DL_HAND.gyration),
 )
 # Winter's Table 4.1 hand as printed: fractions of wrist to knuckle II (not of L3); length is
 # Figure 4.1's wrist-to-fingertip L3 / H, the length it must NOT be applied to.
