@@ -33,8 +33,8 @@ def test_de_leva_hand_has_the_models_endpoints():
 
 def test_the_reported_hand_error():
     """arm3 before the fix (Winter's knuckle fractions on L3) against de Leva's
-    wrist-to-fingertip hand, at 1.80 m, 80 kg: the CoM is 40 % further out and the inertia about the wrist 82 % higher (58 % with the sagittal
-    radius, the issue's figure)."""
+    wrist-to-fingertip hand, at 1.80 m, 80 kg: the CoM is 40 % further out and the inertia
+    about the wrist 82 % higher (58 % with the sagittal radius, the issue's figure)."""
     now = draft.segment_values(1.80, 80.0, draft.WINTER_2009_AS_CODED, winter_hand_reference=0.108)
     fixed = draft.segment_values(1.80, 80.0, draft.DE_LEVA_1996_MALE)
     z_now, i_now = draft.hand_about_wrist(now)
