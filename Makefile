@@ -3,6 +3,10 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 export PATH := $(abspath $(VENV))/bin:$(PATH)
+# Every stage, worker and test process is a new interpreter: with PYTHONDONTWRITEBYTECODE set
+# (as on this machine) each one recompiled pandas, scipy and matplotlib from source (bvp_report:
+# 11.6 s of CPU against 6.3 s with the bytecode cached). Python writes the cache at first import.
+unexport PYTHONDONTWRITEBYTECODE
 
 .PHONY: venv test lint format fmu repro bench screenshots clean
 

@@ -11,8 +11,9 @@ names (``aarch64-darwin``, ``aarch64-linux``), which fmpy also looks for.
 
 from __future__ import annotations
 
+import os
+import shutil
 import subprocess
-import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -32,11 +33,45 @@ TARGETS: dict[str, tuple[str, str, str]] = {
 
 def zig_cc() -> list[str]:
     """The ziglang C compiler command; raises RuntimeError if ziglang is not installed."""
+    return [str(stable_zig()), "cc"]
+
+
+def stable_zig() -> Path:
+    """The ``zig`` executable of the installed ``ziglang``, run from a copy at a path that
+    depends only on its version: ``$ARM3_CACHE/zig/<version>/`` (default ``~/.cache/arm3``).
+
+    Why: zig keys its global cache (``~/.cache/zig``) on its own install path, so each new
+    venv recompiled MinGW's and glibc's runtimes (~70 s of CPU here; > 10 min under load)
+    although the files are the same. The copy is made of hard links where the file system
+    allows (uv installs ziglang as hard links to its cache), else of copies, once per
+    version, and renamed into place atomically."""
     try:
-        import ziglang  # noqa: F401
+        from importlib.metadata import version
+
+        import ziglang
     except ImportError as exc:
         raise RuntimeError("cross builds need the PyPI package ziglang") from exc
-    return [sys.executable, "-m", "ziglang", "cc"]
+    name = "zig.exe" if os.name == "nt" else "zig"
+    root = Path(os.environ.get("ARM3_CACHE", Path.home() / ".cache" / "arm3")) / "zig"
+    home = root / version("ziglang")
+    if not (home / name).exists():
+        root.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".zig-", dir=root)) / "zig"
+        shutil.copytree(Path(ziglang.__file__).parent, tmp, copy_function=_link_or_copy)
+        try:
+            os.rename(tmp, home)  # atomic; a concurrent build may have won the race
+        except OSError:
+            if not (home / name).exists():
+                raise
+        shutil.rmtree(tmp.parent, ignore_errors=True)
+    return home / name
+
+
+def _link_or_copy(src: str, dst: str) -> None:
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copy2(src, dst)
 
 
 def compile_target(fmi: int, target: str, out: Path, files: dict[str, bytes] | None = None) -> Path:
