@@ -285,9 +285,9 @@ viewer:                    # REPORT.md screenshots in Lichtblick (study/viewer);
     margin: 0.08           # [-] fraction of the framed box kept free on each side
     min_view_m: 0.6        # [m] smallest framed extent (a nearly still short segment)
     grid_cell_m: 0.1       # [m] cell of the grid drawn in the arm's plane
-  runs:                    # one per family (REPORT.md); the bvp one did not converge (banner)
-    - ivp/I-2_corrected_hanging_fmu.mcap
-    - bvp/II-3_hanging_paper_collocation_k1_paper.mcap
+  runs:                    # one per family (REPORT.md); failed BVP runs write no MCAP, so the bvp
+    - ivp/I-2_corrected_hanging_fmu.mcap   # one is a verified run (the paper's Fig. 6)
+    - bvp/II-3_upright_paper_collocation_k1_paper.mcap
     - grids/initial_I-3_upright_reference.mcap
     - grids/torque_I-2_hanging_worst.mcap
     - grids/body_I-2_upright_worst.mcap
