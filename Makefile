@@ -40,9 +40,22 @@ test: venv lint
 fmu: venv
 	$(PY) -m study.stages.fmu --out-dir data/fmu
 
+# `dvc repro` runs one stage at a time, and most stages use one core. DVC releases its repo lock
+# while a stage's command runs and guards each stage's deps and outs with read/write locks, so
+# two `dvc repro` processes on disjoint parts of the DAG run side by side (DVC's documented way to
+# parallelise; --wait-for-lock makes each wait out the other's bookkeeping). After the shared fmu
+# stage, lane A runs the Table II chain and the optimal movements, lane B everything else; the
+# last `dvc repro` (viewer, report) needs both.
+LANE_A := bvp_report ocp_report
+LANE_B := crosscheck_report ivp_report grids_report models_report
 repro: venv
 	# DVC deletes a stage's outs before running it, so bad params must stop us before dvc starts.
 	python -m study.params params.yaml
+	dvc repro fmu
+	dvc --wait-for-lock repro $(LANE_A) & lane_a=$$!; \
+	  dvc --wait-for-lock repro $(LANE_B); lane_b=$$?; \
+	  wait $$lane_a; lane_a=$$?; \
+	  test $$lane_a -eq 0 -a $$lane_b -eq 0 || { echo "repro: lane A exit $$lane_a, lane B exit $$lane_b" >&2; exit 1; }
 	dvc repro
 
 # Lichtblick (../shared/viewer) in headless chromium, the code of tests/study/viewer/test_viewer.py.
