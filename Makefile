@@ -11,14 +11,18 @@ unexport PYTHONDONTWRITEBYTECODE
 .PHONY: venv test lint format fmu repro bench screenshots clean
 
 # uv downloads and installs in parallel: ~55 s from an empty cache where pip takes ~150 s
-# (measured here; the 300 s repro budget includes this). pip is the fallback. Meanwhile zig
-# compiles MinGW's C runtime for the Windows cross build (~70 s of CPU from an empty cache).
+# (measured here; the 300 s repro budget includes this). pip is the fallback. The venv starts
+# without pip: ensurepip alone took ~25 s here, and the system pip (>= 22.3, --python) puts uv
+# into it in ~5 s; uv then adds pip for the fallback. Meanwhile zig warms its cache for the
+# Windows cross build (~70 s of CPU once per zig version, see arm3_fmu.native.cross.stable_zig).
 EXTRAS := .[fmu,study,dev]
 PIP := $(PY) -m pip install --quiet --disable-pip-version-check
 $(STAMP): pyproject.toml
-	test -x $(PY) || python3 -m venv $(VENV)
-	$(PIP) uv || true
-	$(VENV)/bin/uv pip install --quiet --python $(PY) 'ziglang>=0.11' 'fmpy>=0.3.20' || true
+	test -x $(PY) || python3 -m venv --without-pip $(VENV)
+	python3 -m pip --python $(PY) install --quiet --disable-pip-version-check uv \
+	  || { $(PY) -m ensurepip --default-pip && $(PIP) uv; } || true
+	$(VENV)/bin/uv pip install --quiet --python $(PY) pip 'ziglang>=0.11' 'fmpy>=0.3.20' pefile \
+	  || $(PY) -m ensurepip --default-pip
 	PYTHONPATH=fmu_src $(PY) -m arm3_fmu.native.warm_zig & warm=$$!; \
 	  $(VENV)/bin/uv pip install --quiet --python $(PY) -e '$(EXTRAS)' || $(PIP) -e '$(EXTRAS)'; \
 	  status=$$?; wait $$warm; exit $$status

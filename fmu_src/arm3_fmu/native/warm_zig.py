@@ -1,6 +1,6 @@
 """Warm zig's cache for the Windows cross build while the rest of the venv installs.
 
-    PYTHONPATH=fmu_src python -m arm3_fmu.native.warm_zig    # needs only ziglang and fmpy
+    PYTHONPATH=fmu_src python -m arm3_fmu.native.warm_zig    # needs only ziglang, fmpy, pefile
 
 From an empty cache, the first ``zig cc -target x86_64-windows-gnu`` compiles MinGW's C
 runtime: ~70 s of CPU on this 2-core box, most of the native FMU build. ``make venv`` installs
