@@ -48,10 +48,10 @@ fmu: venv
 # while a stage's command runs and guards each stage's deps and outs with read/write locks, so
 # two `dvc repro` processes on disjoint parts of the DAG run side by side (DVC's documented way to
 # parallelise; --wait-for-lock makes each wait out the other's bookkeeping). After the shared fmu
-# stage, lane A runs the Table II chain and the optimal movements, lane B everything else; the
-# last `dvc repro` (viewer, report) needs both.
-LANE_A := bvp_report ocp_report
-LANE_B := crosscheck_report ivp_report grids_report models_report
+# stage, lane A runs the Table II chain and the optimal movements, lane B everything else, each
+# with its screenshots; the last `dvc repro` (report) needs both.
+LANE_A := bvp_report ocp_report viewer_opt
+LANE_B := crosscheck_report ivp_report grids_report models_report viewer_sim
 repro: venv
 	# DVC deletes a stage's outs before running it, so bad params must stop us before dvc starts.
 	python -m study.params params.yaml

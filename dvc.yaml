@@ -541,8 +541,10 @@ stages:
     outs:
       - data/report_models
 
-  viewer:
-    cmd: python -m study.stages.viewer params.yaml --mcap data/mcap --out data/report_viewer
+  viewer_sim:
+    cmd: >-
+      python -m study.stages.viewer params.yaml --mcap data/mcap --out data/report_viewer_sim
+      --families ivp grids
     deps:
       - fmu_src
       - study/__init__.py
@@ -563,20 +565,48 @@ stages:
       - study/viewer/server.py
       - study/viewer/shots.py
       - data/mcap/ivp
-      - data/mcap/bvp
       - data/mcap/grids
+    params:
+      - viewer
+    outs:
+      - data/report_viewer_sim
+
+  viewer_opt:
+    cmd: >-
+      python -m study.stages.viewer params.yaml --mcap data/mcap --out data/report_viewer_opt
+      --families bvp ocp --continued
+    deps:
+      - fmu_src
+      - study/__init__.py
+      - study/io/__init__.py
+      - study/io/atomic.py
+      - study/io/layout.py
+      - study/io/mcap.py
+      - study/io/runlog.py
+      - study/io/scene.py
+      - study/params
+      - study/report/__init__.py
+      - study/report/template.py
+      - study/stages/__init__.py
+      - study/stages/viewer.py
+      - study/viewer/__init__.py
+      - study/viewer/report.md
+      - study/viewer/report.py
+      - study/viewer/server.py
+      - study/viewer/shots.py
+      - data/mcap/bvp
       - data/mcap/ocp
     params:
       - viewer
     outs:
-      - data/report_viewer
+      - data/report_viewer_opt
 
   report:
     cmd: >-
       python -m study.stages.report --out data/report --sections
       data/report_ivp/ivp.md data/report_bvp/bvp.md data/report_grids/grids.md
       data/report_ocp/ocp.md data/report_crosscheck/crosscheck.md data/report_models/models.md
-      data/report_viewer/viewer.md
+      data/report_viewer_sim/viewer.md data/report_viewer_opt/viewer.md
     deps:
       - fmu_src
       - study/__init__.py
@@ -594,7 +624,8 @@ stages:
       - data/report_ocp
       - data/report_crosscheck
       - data/report_models
-      - data/report_viewer
+      - data/report_viewer_sim
+      - data/report_viewer_opt
     outs:
       - data/report
 

@@ -4,8 +4,9 @@
         --sections data/report_ivp/ivp.md data/report_bvp/bvp.md ...
 
 Each section is written by its study's report stage (``ivp_report``, ``bvp_report``,
-``grids_report``, ``ocp_report``, ``crosscheck_report``, ``viewer``); the PNGs beside a
-section are copied next to REPORT.md.
+``grids_report``, ``ocp_report``, ``crosscheck_report``, ``models_report``, and the two
+viewer stages ``viewer_sim``, ``viewer_opt``); the PNGs beside a section are copied next to
+REPORT.md.
 """
 
 from __future__ import annotations

@@ -50,17 +50,20 @@ def shot_lines(found: list[Path], out_dir: Path, s: ViewerSettings) -> list[str]
     return lines
 
 
-def write_section(wanted: list[Path], out_dir: Path, s: ViewerSettings) -> str:
+def write_section(wanted: list[Path], out_dir: Path, s: ViewerSettings, heading=True) -> str:
     """Screenshot every existing file of ``wanted`` and write ``out_dir/viewer.md``; returns
-    a one-line summary. Without the viewer, the section says why instead."""
+    a one-line summary. Without the viewer, the section says why instead. ``heading``:
+    False for a part that continues another part's section (the viewer stages split the
+    runs in two, one per lane of ``make repro``)."""
     found = [p for p in wanted if p.exists()]
-    why = unavailable()
+    why = unavailable() if found else "none of the files exists"
     if why is not None:
         shots = f"Screenshots were not taken on this machine: {why}."
     else:
         shots = "\n".join(shot_lines(found, out_dir, s)).rstrip("\n")
     missing = [str(p) for p in wanted if not p.exists()]
     text = render(TEMPLATE, {
+        "heading": "## The runs in a viewer" if heading else None,
         "shots": shots,
         "missing": f"Not found (no screenshot): {', '.join(missing)}." if missing else None,
     })  # fmt: skip

@@ -114,6 +114,19 @@ def dvc_stages() -> dict:
     return yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
 
 
+def stage_module(name: str, stage: dict) -> str:
+    """The ``study.stages`` module a dvc stage runs: its own name, or for a stage that runs
+    one part of a shared main (``viewer_sim``, ``viewer_opt``: ``viewer``) the name before
+    the last underscore; its docstring must name the stage."""
+    cmd = stage["cmd"].split()
+    assert cmd[:2] == ["python", "-m"] and cmd[2].startswith("study.stages."), name
+    module = cmd[2].removeprefix("study.stages.")
+    if module != name:
+        assert name.rsplit("_", 1)[0] == module, f"stage {name} runs study.stages.{module}"
+        assert f"``{name}``" in (STUDY / "stages" / f"{module}.py").read_text(), name
+    return module
+
+
 def test_each_stage_is_one_main_and_imports_no_other_stage():
     assert {p.stem for p in STAGES} >= {
         "ivp", "ivp_report", "bvp", "bvp_report", "report", "grids", "grids_bvp",
@@ -130,7 +143,7 @@ def test_each_stage_is_one_main_and_imports_no_other_stage():
 def test_every_stage_module_is_a_dvc_stage():
     """Nothing in study/stages is anything but a dvc stage (on-demand CLIs live with their
     study: ``python -m study.grids.member``, ``python -m study.params``)."""
-    assert {p.stem for p in STAGES} == set(dvc_stages())
+    assert {p.stem for p in STAGES} == {stage_module(n, st) for n, st in dvc_stages().items()}
 
 
 def test_no_private_name_is_imported_across_study_modules():
@@ -156,10 +169,9 @@ def test_the_validator_imports_no_solver():
 def test_dvc_stages_run_study_stages_and_their_deps_cover_their_imports():
     stages = dvc_stages()
     for name, st in stages.items():
-        assert st["cmd"].split()[:3] == ["python", "-m", f"study.stages.{name}"], name
         deps = set(st["deps"])
         assert "fmu_src" in deps, name
-        need = required_deps(STUDY / "stages" / f"{name}.py")
+        need = required_deps(STUDY / "stages" / f"{stage_module(name, st)}.py")
         missing = sorted(need - deps)
         assert not missing, f"stage {name}: add to its deps in dvc.yaml: {missing}"
         extra = sorted(d for d in deps if d.startswith("study") and d not in need)
@@ -177,12 +189,14 @@ def test_a_report_template_is_a_dep_of_its_report_stage_only():
         rel = path.relative_to(ROOT).as_posix()
         users = sorted(n for n, st in stages.items() if rel in st["deps"])
         study = path.relative_to(STUDY).parts[0]
-        want = {"report": ["report"], "viewer": ["viewer"]}.get(study, [f"{study}_report"])
+        want = {"report": ["report"], "viewer": ["viewer_opt", "viewer_sim"]}.get(
+            study, [f"{study}_report"]
+        )
         assert users == want, (rel, users)
 
 
 if __name__ == "__main__":
-    for name in dvc_stages():
+    for name, st in dvc_stages().items():
         print(f"{name}:")
-        for d in sorted(required_deps(STUDY / "stages" / f"{name}.py")):
+        for d in sorted(required_deps(STUDY / "stages" / f"{stage_module(name, st)}.py")):
             print(f"  - {d}")
