@@ -382,11 +382,13 @@ stages:
   ocp:
     cmd: >-
       python -m study.stages.ocp params.yaml --fmu data/fmu/Arm3.fmu
+      --native-fmu data/fmu/Arm3Native_fmi2.fmu
       --table data/tables/ocp.parquet --traj data/tables/ocp_trajectories.parquet
       --refine data/tables/ocp_refine.parquet
-      --tracker data/fmu/Arm3Tracker.fmu --ssp data/ssp/throw.ssp
-      --closed-loop data/tables/ocp_closed_loop.parquet
-      --sensitivity data/tables/ocp_sensitivity.parquet --mcap data/mcap/ocp
+      --tracker data/fmu/Arm3Tracker.fmu --native-tracker data/fmu/Arm3TrackerNative.fmu
+      --ssp data/ssp/throw.ssp --closed-loop data/tables/ocp_closed_loop.parquet
+      --sensitivity data/tables/ocp_sensitivity.parquet
+      --robustness data/tables/ocp_robustness.parquet --mcap data/mcap/ocp
       --multistart data/tables/ocp_multistart.parquet --release data/tables/ocp_release.parquet
     deps:
       - fmu_src
@@ -404,6 +406,7 @@ stages:
       - study/ocp/cosim.py
       - study/ocp/dense.py
       - study/ocp/kernels.py
+      - study/ocp/robustness.py
       - study/ocp/runs.py
       - study/ocp/ssp_run.py
       - study/ocp/throw.py
@@ -412,6 +415,7 @@ stages:
       - study/stages/__init__.py
       - study/stages/ocp.py
       - data/fmu/Arm3.fmu
+      - data/fmu/Arm3Native_fmi2.fmu
     params:
       - viewer.log
       - study
@@ -424,9 +428,11 @@ stages:
       - data/tables/ocp_refine.parquet
       - data/tables/ocp_closed_loop.parquet
       - data/tables/ocp_sensitivity.parquet
+      - data/tables/ocp_robustness.parquet
       - data/tables/ocp_multistart.parquet
       - data/tables/ocp_release.parquet
       - data/fmu/Arm3Tracker.fmu
+      - data/fmu/Arm3TrackerNative.fmu
       - data/ssp/throw.ssp
       - data/mcap/ocp
 
@@ -437,7 +443,7 @@ stages:
       --closed-loop data/tables/ocp_closed_loop.parquet
       --sensitivity data/tables/ocp_sensitivity.parquet --bvp data/tables/bvp.parquet
       --multistart data/tables/ocp_multistart.parquet --release data/tables/ocp_release.parquet
-      --out data/report_ocp
+      --robustness data/tables/ocp_robustness.parquet --out data/report_ocp
     deps:
       - fmu_src
       - study/__init__.py
@@ -459,6 +465,7 @@ stages:
       - study/ocp/multistart.py
       - study/ocp/report.md
       - study/ocp/report.py
+      - study/ocp/robustness.py
       - study/ocp/runs.py
       - study/ocp/templates/closed_loop.md
       - study/ocp/templates/reach.md
@@ -482,6 +489,7 @@ stages:
       - data/tables/bvp.parquet
       - data/tables/ocp_multistart.parquet
       - data/tables/ocp_release.parquet
+      - data/tables/ocp_robustness.parquet
     params:
       - body
       - bvp.cases

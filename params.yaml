@@ -308,15 +308,18 @@ ocp:                       # optimal movements (study/ocp; declared in study/par
   throw:                   # maximum-range throw, hanging convention, start at rest
     bodies: [paper, adult]
     theta0: [-0.8, 1.2, 0.2]         # [rad] cocked: shoulder extended, elbow flexed, wrist extended
-    # Joint strength per direction (docs/throw_literature.md, section 4; tau_i > 0 flexes joint i).
-    # Shoulder flexion 90: isometric at 0 deg, 26 young men ("Dynamic shoulder flexion strength
-    # for use in occupational risk analysis...", values checked, authors not). Shoulder extension
-    # 112: derived, 5/4 x 90 (extension > flexion by 5:4 isokinetic, Arch Phys Med Rehabil 1985
-    # 66:384, usually cited as Ivey et al.). Elbow 62 / 54: concentric isokinetic flexion 0.78 and
-    # extension 0.67 N m/kg at 80 kg (199 men, Lategan & Kruger 2003). Wrist 12.2 / 7.1: peak
-    # isometric flexion and extension (10 men, Delp, Grierson & Buchanan 1996, J Biomech 29:1371).
+    # Joint strength per direction (docs/throw_literature.md, section 4; tau_i > 0 flexes joint i),
+    # each value's source beside it (the report cites them per direction).
     tau_flexion: [90.0, 62.0, 12.2]     # [N m] shoulder, elbow, wrist
     tau_extension: [112.0, 54.0, 7.1]   # [N m] shoulder, elbow, wrist
+    flexion_sources:
+      - "isometric at 0 deg, 26 young men (Dynamic shoulder flexion strength for use in occupational risk analysis; values checked, authors not)"
+      - "concentric isokinetic 0.78 N m/kg at 80 kg, 199 men (Lategan & Kruger 2003)"
+      - "peak isometric, 10 men (Delp, Grierson & Buchanan 1996, J Biomech 29:1371)"
+    extension_sources:
+      - "derived: 5/4 x flexion (isokinetic extension:flexion 5:4, Arch Phys Med Rehabil 1985 66:384, usually cited as Ivey et al.)"
+      - "concentric isokinetic 0.67 N m/kg at 80 kg, 199 men (Lategan & Kruger 2003)"
+      - "peak isometric, 10 men (Delp, Grierson & Buchanan 1996, J Biomech 29:1371)"
     shoulder: [-1.0, pi]             # [rad] theta1 (extension 57 deg .. full flexion)
     elbow: [0.0, 2.6]                # [rad] theta2 - theta1 (straight .. 150 deg flexion)
     wrist: [-1.2, 1.4]               # [rad] theta3 - theta2 (extension 70 deg .. flexion 80 deg)
@@ -381,7 +384,8 @@ ocp:                       # optimal movements (study/ocp; declared in study/par
     dense_levels: 2                  # at most this many warm re-solves, each doubling the substeps
                                      # (where the path constraints are imposed) of every interval
                                      # whose dense joint-limit excess passes angle_tol
-  closed_loop:             # Arm3.fmu + Arm3Tracker.fmu (data/ssp/throw.ssp), the throw of `body`
+  paper_body_source: "Drillis, Contini & Bluestein 1964, Artificial Limbs 8(1):44-66 (the paper's ref. [5], printed there as volume 25)"
+  closed_loop:             # Arm3Native + Arm3TrackerNative (data/ssp/throw.ssp), the throw of `body`
     body: adult
     Kp: [50.0, 25.0, 1.0]            # [N m/rad] shoulder, elbow, wrist (4x higher gains amplify
                                      # perturbations through the one-step delay)
@@ -391,9 +395,13 @@ ocp:                       # optimal movements (study/ocp; declared in study/par
     body_fields: [m1, m2, m3, L1, L2, L3, z1, z2, z3]   # each scaled by 1 + rel U(-1, 1)
     body_rel: [0.01, 0.02, 0.05]     # [-]
     body_samples: 6                  # members per rel
-    torque_amplitudes: [1.0]         # [N m] constant disturbance on one joint (+-, each joint)
+    torque_amplitudes: [1.0]         # [N m] six constant disturbances A u / max|u|, u ~ U(-1, 1)^3
     initial_deltas: [1.0e-3]         # [rad, rad/s] |y0 perturbation| (random directions of R^6)
     initial_samples: 6
+    seeds: 5                         # seeds of every group: seed s draws from default_rng([seed, s])
+    confidence: 0.95                 # [-] t-interval of each mean spread across the seeds
+    check_delta: 1.0e-2              # [rad, rad/s] |y0 offset| of the feedback check: the SSP file
+                                     # re-run in libcosim from an offset start (off the reference)
 
   literature:              # published values beside the model's (docs/throw_literature.md); units:
                            # ball_speed [m/s], *_rate [deg/s], *_torque [N m]

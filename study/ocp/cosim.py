@@ -1,4 +1,9 @@
-"""Closed-loop co-simulation of the optimal throw: Arm3.fmu + Arm3Tracker.fmu.
+"""Closed-loop co-simulation of the optimal throw: the arm FMU + a joint tracker FMU.
+
+``data/ssp/throw.ssp`` holds the native pair, Arm3Native (FMI 2 CS, built by the fmu stage)
+and Arm3TrackerNative (``arm3_fmu.native.tracker``): no host Python is needed to run it. The
+pythonfmu pair (Arm3.fmu + Arm3Tracker.fmu, a second implementation of the same arm and
+law) runs in the fmpy loop as a cross-check.
 
 ``write_ssp`` writes an SSP 1.0 archive (``SystemStructure.ssd`` with both FMUs in
 ``resources/``, the six measurement connections arm -> tracker, the three torque
@@ -93,13 +98,18 @@ def _experiment_xml(stop_time: float, step: float) -> str:
 
 
 def ssd_xml(
-    arm_start: dict, stop_time: float, step: float, tracker_start: dict | None = None
+    arm_start: dict,
+    stop_time: float,
+    step: float,
+    tracker_start: dict | None = None,
+    sources: tuple[str, str] = ("Arm3.fmu", "Arm3Tracker.fmu"),
 ) -> str:
     """SystemStructure.ssd text: stop time and communication step [s] in its
-    DefaultExperiment, units on every connector. ``arm_start``: Arm3.fmu start values
+    DefaultExperiment, units on every connector. ``arm_start``: the arm's start values
     (name -> float|bool), bound as an inline parameter set, the states through the FMU's
     initial-state parameters ``theta1_0`` ... ``omega3_0`` (an SSP tool binds parameters,
-    not the start values of outputs); ``tracker_start`` likewise for the tracker (gains)."""
+    not the start values of outputs); ``tracker_start`` likewise for the tracker (gains,
+    bounds); ``sources``: the arm's and the tracker's file names in ``resources/``."""
     arm_start = {(f"{k}_0" if k in STATE_NAMES else k): v for k, v in arm_start.items()}
 
     def pset(values: dict) -> str:
@@ -143,10 +153,10 @@ def ssd_xml(
         f'<ssd:SystemStructureDescription xmlns:ssd="{SSD_NS}" xmlns:ssc="{SSC_NS}" '
         f'xmlns:ssv="{SSV_NS}" xmlns:osp="{OSP_NS}" version="1.0" name="throw">'
         '<ssd:System name="throw"><ssd:Elements>'
-        f'<ssd:Component name="{ARM}" source="resources/Arm3.fmu" '
+        f'<ssd:Component name="{ARM}" source="resources/{sources[0]}" '
         f'type="application/x-fmu-sharedlibrary"><ssd:Connectors>{arm_conns}</ssd:Connectors>'
         f"{pset(arm_start)}</ssd:Component>"
-        f'<ssd:Component name="{TRACKER}" source="resources/Arm3Tracker.fmu" '
+        f'<ssd:Component name="{TRACKER}" source="resources/{sources[1]}" '
         f'type="application/x-fmu-sharedlibrary"><ssd:Connectors>{trk_conns}</ssd:Connectors>'
         f"{pset(tracker_start or {})}</ssd:Component>"
         f"</ssd:Elements><ssd:Connections>{conn_xml}</ssd:Connections></ssd:System>"
@@ -164,14 +174,20 @@ def write_ssp(
     step: float,
     tracker_start=None,
 ) -> Path:
-    """Write the SSP archive at ``path`` (deterministic zip: sorted, fixed timestamps);
-    ``stop_time``, ``step`` [s] as in ``ssd_xml``."""
+    """Write the SSP archive at ``path`` (deterministic zip: sorted, fixed timestamps) with
+    both FMUs under their own file names in ``resources/``; ``stop_time``, ``step`` [s] as
+    in ``ssd_xml``."""
     from study.io import atomic_path
 
+    arm_fmu, tracker_fmu = Path(arm_fmu), Path(tracker_fmu)
+    if arm_fmu.name == tracker_fmu.name:
+        raise ValueError(f"the arm and the tracker share the file name {arm_fmu.name!r}")
+    sources = (arm_fmu.name, tracker_fmu.name)
     entries = {
-        "SystemStructure.ssd": ssd_xml(arm_start, stop_time, step, tracker_start).encode(),
-        "resources/Arm3.fmu": Path(arm_fmu).read_bytes(),
-        "resources/Arm3Tracker.fmu": Path(tracker_fmu).read_bytes(),
+        "SystemStructure.ssd": ssd_xml(arm_start, stop_time, step, tracker_start,
+                                       sources).encode(),  # fmt: skip
+        f"resources/{sources[0]}": arm_fmu.read_bytes(),
+        f"resources/{sources[1]}": tracker_fmu.read_bytes(),
     }
     with atomic_path(path) as tmp:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
@@ -319,6 +335,51 @@ def throw_outcome(y_release, p, prob) -> tuple[float, float]:
     return release_outcome(y_release, p, prob)
 
 
+@dataclass(frozen=True)
+class LoopFmus:
+    """The closed loop's FMU files: ``arm`` (Arm3.fmu, pythonfmu) and ``native_arm``
+    (Arm3Native, FMI 2 CS) as built by the fmu stage; ``tracker`` (Arm3Tracker.fmu,
+    pythonfmu) and ``native_tracker`` (Arm3TrackerNative, FMI 2 CS), written here."""
+
+    arm: Path
+    native_arm: Path
+    tracker: Path
+    native_tracker: Path
+
+
+def tracker_parameters(params) -> tuple[dict, dict]:
+    """The trackers' parameter values: (Arm3Tracker.fmu: Kp, Kd and the symmetric saturation
+    ``runs.tracker_saturation``; Arm3TrackerNative: Kp, Kd and the per-direction bounds
+    tau_min_i = -tau_extension_i, tau_max_i = tau_flexion_i) [N m/rad, N m s/rad, N m]."""
+    from study.ocp.runs import tracker_saturation
+
+    c, t = params.ocp.closed_loop, params.ocp.throw
+    gains = {**{f"Kp{i + 1}": c.Kp[i] for i in range(3)},
+             **{f"Kd{i + 1}": c.Kd[i] for i in range(3)}}  # fmt: skip
+    sat = tracker_saturation(params)
+    python = {**gains, **{f"tau_max{i + 1}": sat[i] for i in range(3)}}
+    native = {**gains, **{f"tau_min{i + 1}": -t.tau_extension[i] for i in range(3)},
+              **{f"tau_max{i + 1}": t.tau_flexion[i] for i in range(3)}}  # fmt: skip
+    return python, native
+
+
+def build_trackers(params, res, fmus: LoopFmus) -> dict:
+    """Build both trackers of throw ``res`` (nodes, feed-forward on its grid of whole ns);
+    returns the native tracker's parameter values (the SSD binds them)."""
+    from arm3_fmu.native.tracker import build_fmu
+    from arm3_tracker.build import build_tracker, reference_json
+
+    hs = step_ns(res.T / res.mesh.intervals) * 1e-9
+    python, native = tracker_parameters(params)
+    nodes = (res.x[:, :3], res.x[:, 3:], res.u)
+    build_tracker(fmus.tracker, reference_json(0.0, hs, *nodes, python), python)
+    with tempfile.TemporaryDirectory(prefix="arm3_tracker_ref_") as tmp:
+        ref = Path(tmp) / "reference.json"
+        ref.write_bytes(reference_json(0.0, hs, *nodes, native))
+        build_fmu(ref, 2, fmus.native_tracker)
+    return native
+
+
 def _perturbed_open_loop(arm_fmu, p, y0, res, tol, disturb):
     from arm3_fmu.run import run_fmu
     from arm3_fmu.runtime.variables import start_values
@@ -359,112 +420,171 @@ def _closed_loop(arm_fmu, tracker_fmu, p, y0, res, tol, disturb, tracker_start):
     return run.y[-1] if run.status == "ok" else None
 
 
-def sensitivity(params, res, p, arm_fmu, tracker_fmu, tracker_start) -> pd.DataFrame:
-    """Closed-loop vs open-loop throw range over body, torque and initial perturbations.
+def unit_direction(rng, n: int) -> np.ndarray:
+    """A direction drawn uniformly on the unit sphere of R^n (normalised normal draws)."""
+    v = rng.normal(size=n)
+    return v / np.linalg.norm(v)
 
-    One row per member: grid (body | torque | initial), size (rel [-] | amplitude [N m] |
-    delta [rad, rad/s]), range and release speed of both loops [m, m/s]; a failed run
-    leaves NaN. Seeded (``ocp.closed_loop.seed``), so the members are reproducible.
+
+def members(c, p, y0, rng) -> list[tuple]:
+    """One seed's sensitivity members (grid, size, body, start state (6,), torque
+    disturbance (3,) [N m]), drawn from ``rng`` in a fixed order: per ``body_rel`` rel,
+    ``body_samples`` bodies with every field of ``body_fields`` scaled by 1 + rel U(-1, 1);
+    per torque amplitude A, six constant disturbances A u / max|u|, u ~ U(-1, 1)^3 (the
+    largest joint's is A); per initial delta, ``initial_samples`` starts y0 + delta v, v a
+    random unit direction of R^6."""
+    out = []
+    for rel in c.body_rel:
+        for _ in range(c.body_samples):
+            scale = 1.0 + rel * rng.uniform(-1.0, 1.0, size=len(c.body_fields))
+            q = p.replace(**{f: getattr(p, f) * s for f, s in zip(c.body_fields, scale)})
+            out.append(("body", rel, q, y0, (0.0, 0.0, 0.0)))
+    for amp in c.torque_amplitudes:
+        for _ in range(6):
+            u = rng.uniform(-1.0, 1.0, size=3)
+            out.append(("torque", amp, p, y0, tuple(float(x) for x in amp * u / np.abs(u).max())))
+    for delta in c.initial_deltas:
+        for _ in range(c.initial_samples):
+            out.append(("initial", delta, p, y0 + delta * unit_direction(rng, 6), (0.0,) * 3))
+    return out
+
+
+def sensitivity(params, res, p, arm_fmu, tracker_fmu, tracker_start) -> pd.DataFrame:
+    """Closed-loop vs open-loop throw range over body, torque and initial perturbations,
+    ``ocp.closed_loop.seeds`` seeds of ``members`` each, seed s drawing from
+    ``default_rng([seed, s])`` (a seed's members do not depend on how many seeds run).
+
+    One row per member: seed, member, grid (body | torque | initial), size (rel [-] |
+    amplitude [N m] | delta [rad, rad/s]), range [m] and release speed [m/s] open loop
+    (the optimal torques), closed loop (the tracker) and under perfect tracking (the
+    reference joint angles and rates prescribed exactly: on a perturbed body the hand
+    path still changes with the segment lengths); a failed run leaves NaN.
     """
     c = params.ocp.closed_loop
     tol = params.ocp.replay.fmu_tol
     from study.ocp.runs import throw_problem
 
     prob = throw_problem(params)
-    rng = np.random.default_rng(c.seed)
     y0 = np.array(res.x[0], dtype=float)
-    members = []
-    for rel in c.body_rel:
-        for _ in range(c.body_samples):
-            scale = 1.0 + rel * rng.uniform(-1.0, 1.0, size=len(c.body_fields))
-            q = p.replace(**{f: getattr(p, f) * s for f, s in zip(c.body_fields, scale)})
-            members.append(("body", rel, q, y0, (0.0, 0.0, 0.0)))
-    for amp in c.torque_amplitudes:
-        for j in range(3):
-            for sign in (1.0, -1.0):
-                d = [0.0, 0.0, 0.0]
-                d[j] = sign * amp
-                members.append(("torque", amp, p, y0, tuple(d)))
-    for delta in c.initial_deltas:
-        for _ in range(c.initial_samples):
-            v = rng.normal(size=6)
-            members.append(("initial", delta, p, y0 + delta * v / np.linalg.norm(v), (0.0,) * 3))
     rows = []
-    for grid, size, q, y, d in members:
-        row = {"grid": grid, "size": size}
-        ends = {
-            "open": _perturbed_open_loop(arm_fmu, q, y, res, tol, d),
-            "closed": _closed_loop(arm_fmu, tracker_fmu, q, y, res, tol, d, tracker_start),
-        }
-        for loop, end in ends.items():
-            speed, rng_m = throw_outcome(end, q, prob) if end is not None else (math.nan,) * 2
-            row[f"{loop}_range"] = rng_m
-            row[f"{loop}_speed"] = speed
-        rows.append(row)
+    for seed in range(c.seeds):
+        rng = np.random.default_rng([c.seed, seed])
+        for k, (grid, size, q, y, d) in enumerate(members(c, p, y0, rng)):
+            row = {"seed": seed, "member": k, "grid": grid, "size": size}
+            ends = {
+                "open": _perturbed_open_loop(arm_fmu, q, y, res, tol, d),
+                "closed": _closed_loop(arm_fmu, tracker_fmu, q, y, res, tol, d, tracker_start),
+                "perfect": np.asarray(res.x[-1], dtype=float),
+            }
+            for loop, end in ends.items():
+                speed, rng_m = throw_outcome(end, q, prob) if end is not None else (math.nan,) * 2
+                row[f"{loop}_range"] = rng_m
+                row[f"{loop}_speed"] = speed
+            rows.append(row)
     return pd.DataFrame(rows)
 
 
-def closed_loop_study(params, res, p, arm_fmu, tracker_out, ssp_out):
-    """Build the tracker for throw ``res`` (body ``p``, hanging), write the SSP, run it in
-    libcosim and in the fmpy loop, and run the sensitivity members.
+def _master_row(master: str, run: LoopRun, res, p, prob, n: int, offset: float) -> dict:
+    """A nominal-table row: the run's release speed and range against the OCP's, its end
+    state against the OCP's, and the largest tracker feedback |tau - tau_ff| [N m]."""
+    speed0, range0 = res.quantities["release_speed"], res.quantities["range"]
+    row = {"master": master, "start_offset": offset, "status": run.status, "message": run.message}
+    if run.status == "ok" and len(run.y) == n:
+        speed, rng_m = throw_outcome(run.y[-1], p, prob)
+        row.update(
+            release_speed=speed, range=rng_m, ocp_speed=speed0, ocp_range=range0,
+            speed_rel=abs(speed - speed0) / speed0, range_rel=abs(rng_m - range0) / range0,
+            end_dtheta=float(np.abs(run.y[-1, :3] - res.x[-1, :3]).max()),
+            # tau[k], recorded after step k, is the tracker's output for step k + 1.
+            feedback_max=float(np.abs(np.asarray(run.tau)[: n - 1] - res.u[1:]).max()),
+        )  # fmt: skip
+    return row
 
-    Returns (nominal DataFrame: one row per master with release speed and range, their
-    relative differences from the OCP and the end-state difference between the masters;
+
+def feedback_check(params, res, p, fmus: LoopFmus, native: dict, tmp: Path) -> list[dict]:
+    """The loop off its reference, in libcosim as a file: the SSP rewritten (in ``tmp``)
+    with the arm's start state offset by ``closed_loop.check_delta`` along a unit direction
+    of R^6 drawn from ``default_rng([seed, 2**31])`` (apart from the sensitivity seeds),
+    beside the fmpy loop and the open loop (the optimal torques) from the same start."""
+    from arm3_fmu.runtime.variables import start_values
+
+    from study.ocp.runs import throw_problem
+
+    c, tol = params.ocp.closed_loop, params.ocp.replay.fmu_tol
+    N = res.mesh.intervals
+    hs = step_ns(res.T / N) * 1e-9
+    y0 = res.x[0] + c.check_delta * unit_direction(np.random.default_rng([c.seed, 2**31]), 6)
+    start = start_values(p, y0, rtol=tol, atol=tol)
+    ssp = write_ssp(tmp / "offset.ssp", fmus.native_arm, fmus.native_tracker, start, hs * N,
+                    hs, native)  # fmt: skip
+    prob = throw_problem(params)
+    end = _perturbed_open_loop(fmus.native_arm, p, y0, res, tol, (0.0, 0.0, 0.0))
+    o_speed, o_range = throw_outcome(end, p, prob) if end is not None else (math.nan,) * 2
+    runs = {
+        "libcosim": run_libcosim(ssp),
+        "fmpy": run_fmpy(fmus.native_arm, fmus.native_tracker, start, {}, hs, N),
+    }
+    dy = _dy_from_libcosim(runs)
+    return [{**_master_row(m, run, res, p, prob, N, c.check_delta), "dy_libcosim": dy[m],
+             "open_speed": o_speed, "open_range": o_range} for m, run in runs.items()]  # fmt: skip
+
+
+def closed_loop_study(params, res, p, fmus: LoopFmus, ssp_out):
+    """Build both trackers for throw ``res`` (body ``p``, hanging), write the SSP of the
+    native pair, run it in libcosim as a file and in the fmpy loop, the pythonfmu pair in
+    the fmpy loop, the feedback check off the reference, and the sensitivity members
+    (native pair).
+
+    Returns (nominal DataFrame: one row per master and start offset [rad, rad/s] with
+    release speed and range, their relative differences from the OCP, the tracker's largest
+    feedback [N m], the largest state difference from the libcosim run of the same start
+    ``dy_libcosim`` and, off the reference, the open loop's ``open_speed``/``open_range``;
     sensitivity DataFrame, see ``sensitivity``).
     """
     from arm3_fmu.runtime.variables import start_values
-    from arm3_tracker.build import build_tracker, reference_json
 
-    from study.ocp import runs as R
     from study.ocp.runs import throw_problem
 
-    c = params.ocp.closed_loop
     tol = params.ocp.replay.fmu_tol
     N = res.mesh.intervals
-    h = res.T / N
-    gains = {
-        **{f"Kp{i + 1}": c.Kp[i] for i in range(3)},
-        **{f"Kd{i + 1}": c.Kd[i] for i in range(3)},
-        **{f"tau_max{i + 1}": R.tracker_saturation(params)[i] for i in range(3)},
-    }
-    ref = reference_json(0.0, step_ns(h) * 1e-9, res.x[:, :3], res.x[:, 3:], res.u, gains)
-    build_tracker(tracker_out, ref, gains)
+    hs = step_ns(res.T / N) * 1e-9
+    native = build_trackers(params, res, fmus)
     arm_start = start_values(p, res.x[0], rtol=tol, atol=tol)
-    hs = step_ns(h) * 1e-9
-    write_ssp(ssp_out, arm_fmu, tracker_out, arm_start, hs * N, hs, gains)
-    speed0, range0 = res.quantities["release_speed"], res.quantities["range"]
+    write_ssp(ssp_out, fmus.native_arm, fmus.native_tracker, arm_start, hs * N, hs, native)
     runs = {
         "libcosim": run_libcosim(ssp_out),
-        "fmpy": run_fmpy(arm_fmu, tracker_out, arm_start, {}, h, N),
+        "fmpy": run_fmpy(fmus.native_arm, fmus.native_tracker, arm_start, {}, hs, N),
+        "fmpy, pythonfmu": run_fmpy(fmus.arm, fmus.tracker, arm_start, {}, hs, N),
     }
-    rows = []
-    for master, run in runs.items():
-        row = {"master": master, "status": run.status, "message": run.message}
-        if run.status == "ok" and len(run.y) == N:
-            speed, rng_m = throw_outcome(run.y[-1], p, throw_problem(params))
-            row.update(
-                release_speed=speed, range=rng_m, ocp_speed=speed0, ocp_range=range0,
-                speed_rel=abs(speed - speed0) / speed0, range_rel=abs(rng_m - range0) / range0,
-                end_dtheta=float(np.abs(run.y[-1, :3] - res.x[-1, :3]).max()),
-                # tau[k], recorded after step k, is the tracker's output for step k + 1.
-                feedback_max=float(np.abs(np.asarray(run.tau)[: N - 1] - res.u[1:]).max()),
-            )  # fmt: skip
-        rows.append(row)
-    nominal = pd.DataFrame(rows)
-    a, b = runs["libcosim"], runs["fmpy"]
-    same = a.status == b.status == "ok" and a.y.shape == b.y.shape
-    nominal["masters_max_dy"] = float(np.abs(a.y - b.y).max()) if same else math.nan
-    sens = sensitivity(params, res, p, arm_fmu, tracker_out, {})
+    prob = throw_problem(params)
+    dy = _dy_from_libcosim(runs)
+    nominal = pd.DataFrame([{**_master_row(m, run, res, p, prob, N, 0.0), "dy_libcosim": dy[m]}
+                            for m, run in runs.items()])  # fmt: skip
+    with tempfile.TemporaryDirectory(prefix="arm3_check_") as tmp:
+        check = pd.DataFrame(feedback_check(params, res, p, fmus, native, Path(tmp)))
+    nominal = pd.concat([nominal, check], ignore_index=True)
+    sens = sensitivity(params, res, p, fmus.native_arm, fmus.native_tracker, {})
     return nominal, sens
 
 
-def closed_loop_tables(params, throws: dict, arm_fmu, tracker_out, ssp_out):
+def _dy_from_libcosim(runs: dict) -> dict:
+    """Per master, its largest |y - y_libcosim| over every step and state [rad, rad/s]
+    (0 for libcosim itself; NaN where a run failed)."""
+    a = runs["libcosim"]
+    out = {}
+    for k, b in runs.items():
+        same = a.status == b.status == "ok" and a.y.shape == b.y.shape and len(a.y)
+        out[k] = float(np.abs(a.y - b.y).max()) if same else math.nan
+    return out
+
+
+def closed_loop_tables(params, throws: dict, fmus: LoopFmus, ssp_out):
     """``closed_loop_study`` of the throw of ``ocp.closed_loop.body`` (``throws``: body ->
     (OcpResult, ArmParameters)); without a successful throw to track, a one-row table that
     says why (the report reads it) and an empty sensitivity table."""
     body = params.ocp.closed_loop.body
     if body in throws and throws[body][0].status == "ok":
-        return closed_loop_study(params, *throws[body], arm_fmu, tracker_out, ssp_out)
+        return closed_loop_study(params, *throws[body], fmus, ssp_out)
     nominal = pd.DataFrame([{"master": "none", "status": "failed",
                              "message": f"no successful throw for body {body!r}"}])  # fmt: skip
-    return nominal, pd.DataFrame(columns=["grid", "size", "open_range", "closed_range"])
+    return nominal, pd.DataFrame(columns=["seed", "grid", "size", "open_range", "closed_range"])

@@ -81,6 +81,8 @@ class ThrowSettings:
     theta0: Vec3 = param("rad", "the cocked start posture")
     tau_flexion: Vec3 = param("N m", "bound of tau_i > 0 (flexion), shoulder/elbow/wrist", gt=0)
     tau_extension: Vec3 = param("N m", "bound of -tau_i (extension), shoulder/elbow/wrist", gt=0)
+    flexion_sources: tuple[str, str, str] = param(doc="citation of each tau_flexion value")
+    extension_sources: tuple[str, str, str] = param(doc="citation of each tau_extension value")
     shoulder: Interval = param("rad", "range of theta1", increasing=True)
     elbow: Interval = param("rad", "range of theta2 - theta1", increasing=True)
     wrist: Interval = param("rad", "range of theta3 - theta2", increasing=True)
@@ -162,6 +164,10 @@ class ClosedLoopSettings:
     torque_amplitudes: tuple[float, ...] = param("N m", "constant disturbances", gt=0)
     initial_deltas: tuple[float, ...] = param("rad, rad/s", "|y0 perturbation|", gt=0)
     initial_samples: int = param("-", "members per delta", ge=1)
+    seeds: int = param("-", "seeds of every member group (seed s: default_rng([seed, s]))", ge=1)
+    confidence: float = param("-", "level of the t-intervals across seeds", gt=0, lt=1)
+    check_delta: float = param("rad, rad/s", "|y0 offset| of the feedback check in libcosim",
+                               gt=0)  # fmt: skip
 
 
 QUANTITIES = ("ball_speed", "shoulder_rate", "elbow_rate", "wrist_rate", "shoulder_torque",
@@ -203,5 +209,6 @@ class OcpSettings:
     reach: ReachSettings = param(doc="the minimum-effort reaches")
     refine: RefineSettings = param(doc="the mesh refinement")
     replay: ReplaySettings = param(doc="the checks")
-    closed_loop: ClosedLoopSettings = param(doc="Arm3.fmu + Arm3Tracker.fmu")
+    paper_body_source: str = param(doc="the paper's source of its arm's segment values")
+    closed_loop: ClosedLoopSettings = param(doc="arm + tracker FMUs (data/ssp/throw.ssp)")
     literature: tuple[Literature, ...] = param(doc="published values, plausibility", keyed=True)

@@ -4,7 +4,9 @@
         --traj data/tables/ocp_trajectories.parquet --refine data/tables/ocp_refine.parquet \
         --closed-loop data/tables/ocp_closed_loop.parquet \
         --sensitivity data/tables/ocp_sensitivity.parquet --bvp data/tables/bvp.parquet \
-        --out data/report_ocp
+        --multistart data/tables/ocp_multistart.parquet \
+        --release data/tables/ocp_release.parquet \
+        --robustness data/tables/ocp_robustness.parquet --out data/report_ocp
 
 writes ``ocp.md`` (``study.ocp.report``, templates ``study/ocp/report.md`` and
 ``study/ocp/templates/``) and one PNG per problem (``study.ocp.figures``).
@@ -32,6 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--bvp", help="bvp.parquet: the unforced Table II solutions to compare")
     ap.add_argument("--multistart", help="ocp_multistart.parquet: one row per start")
     ap.add_argument("--release", help="ocp_release.parquet: release-timing rows")
+    ap.add_argument("--robustness", help="ocp_robustness.parquet: spreads across seeds")
     a = ap.parse_args(argv)
     params = load_params(a.params)  # validate before anything is written
     table, traj = pd.read_parquet(a.table), pd.read_parquet(a.traj)
@@ -40,11 +43,13 @@ def main(argv: list[str] | None = None) -> int:
     bvp = pd.read_parquet(a.bvp) if a.bvp else None
     ms = pd.read_parquet(a.multistart) if a.multistart else None
     release = pd.read_parquet(a.release) if a.release else None
+    robust = pd.read_parquet(a.robustness) if a.robustness else None
     with atomic_dir(a.out) as d:
         lengths = {k: b.lengths for k, b in bodies(params).items()}
         figures = ocp_figures(traj, d, dpi=params.report.dpi, lengths=lengths)
         (d / "ocp.md").write_text(
-            ocp_section(params, table, refine, figures, nominal, sens, bvp, ms, release, traj)
+            ocp_section(params, table, refine, figures, nominal, sens, bvp, ms, release, traj,
+                        robust=robust)
         )
     print(f"ocp_report: {a.out}/ocp.md ({len(figures)} figures)")
     return 0
