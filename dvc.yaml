@@ -459,6 +459,7 @@ stages:
       - study/io/scene.py
       - study/ocp/__init__.py
       - study/ocp/ball.py
+      - study/ocp/cosim.py
       - study/ocp/dense.py
       - study/ocp/figures.py
       - study/ocp/kernels.py
@@ -467,6 +468,7 @@ stages:
       - study/ocp/report.py
       - study/ocp/robustness.py
       - study/ocp/runs.py
+      - study/ocp/ssp_run.py
       - study/ocp/templates/closed_loop.md
       - study/ocp/templates/reach.md
       - study/ocp/templates/refinement.md

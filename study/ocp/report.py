@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from study.bvp.tables import OMEGA0, cluster
+from study.ocp.cosim import tracker_parameters
 from study.ocp.dense import DENSE_INTEGRATOR
 from study.ocp.runs import tracker_saturation
 from study.ocp.transcription import DEFECT_INTEGRATOR, REINTEGRATION, SCHEME_NAMES
@@ -37,9 +38,11 @@ def _substeps(r) -> str:
 
 
 def _bounds_text(t) -> str:
+    """Each joint's flexion and extension bound with its own source."""
     names = ("shoulder", "elbow", "wrist")
-    return "; ".join(f"{n} flexion {f:g} N m, extension {e:g} N m"
-                     for n, f, e in zip(names, t.tau_flexion, t.tau_extension))  # fmt: skip
+    rows = zip(names, t.tau_flexion, t.tau_extension, t.flexion_sources, t.extension_sources)
+    return "; ".join(f"{n} flexion {f:g} N m ({fs}), extension {e:g} N m ({es})"
+                     for n, f, e, fs, es in rows)  # fmt: skip
 
 
 def throw_rows(throws: pd.DataFrame) -> list[str]:
@@ -136,7 +139,8 @@ def bodies_sentence(params) -> str:
     b, p = a.body(), params.body
     return (
         f"paper, the paper's arm (L = {p.L1:g}, {p.L2:g}, {p.L3:g} m; m = {p.m1:g}, {p.m2:g}, "
-        f"{p.m3:g} kg); adult, a person of height {a.height:g} m and body mass {a.mass:g} kg "
+        f"{p.m3:g} kg; the paper's source: {params.ocp.paper_body_source}); adult, a person of "
+        f"height {a.height:g} m and body mass {a.mass:g} kg "
         f"from {TABLE_NAMES[a.table]} (L = {b.L1:.3f}, {b.L2:.3f}, {b.L3:.3f} m; m = "
         f"{b.m1:.3f}, {b.m2:.3f}, {b.m3:.3f} kg), each without the ball"
     )
@@ -159,32 +163,38 @@ def throw_block(params, throws, ms=None, release=None, traj=None) -> str | None:
         "best": best_sentence(throws, ms),
         "drag": drag_sentence(throws),
         "active": active_sentence(throws, traj, params),
-        "multistart": multistart_block(params, ms),
+        "multistart": multistart_block(params, ms, throws),
         "dense": dense_block(params, throws),
         "timing": timing_block(release),
         "plausibility": plausibility_block(params, throws),
     }).rstrip("\n")  # fmt: skip
 
 
-def multistart_block(params, ms: pd.DataFrame | None) -> str:
-    """Per body: starts, converged, best objective, share within, the distinct optima."""
+def multistart_block(params, ms: pd.DataFrame | None, throws: pd.DataFrame) -> str:
+    """Per body: starts, converged, the best found (its range on the refined mesh, the
+    throws table's), the share within, the distinct optima of the first solves."""
     from study.ocp.multistart import summarize
 
     m = params.ocp.throw.multistart
     if ms is None or not len(ms):
         return "No multistart was run."
-    out = ["| body | starts | converged | best objective [m] | starts within "
-           f"{100 * m.within:g} % of it | distinct optima: range [m] (ball speed [m/s], starts) |",
-           "|---|---|---|---|---|---|"]  # fmt: skip
+    main = throws[throws.problem == "throw"].set_index("body")
+    out = ["| body | starts | converged | best found: range [m] (refined mesh) | starts within "
+           f"{100 * m.within:g} % of the best objective | distinct optima of the first solves: "
+           "range [m] (ball speed [m/s], starts) |", "|---|---|---|---|---|---|"]  # fmt: skip
     for body, df in ms.groupby("body", sort=False):
         s = summarize(df, within=m.within, distinct=m.distinct)
         opt = "; ".join(f"{o.range:.2f} ({o.release_speed:.2f}, {o.starts})" for o in s.optima)
-        out.append(f"| {body} | {s.starts} | {s.converged} | {s.best:.4f} | "
+        best = _f(main.range.get(body), ".1f") if body in main.index else "NaN"
+        out.append(f"| {body} | {s.starts} | {s.converged} | {best} | "
                    f"{100 * s.share_within:.0f} % | {opt} |")  # fmt: skip
     out += ["", (
         f"Starts: seed {m.seed}, start 0 at rest with zero torque, the others random (end "
         "posture, release time, constant torques within the bounds; "
-        "study.ocp.throw.throw_start). Each throw above is the best found from that many "
+        "study.ocp.throw.throw_start). Each start is solved once on the first mesh (RK4, "
+        f"{params.ocp.throw.substeps} substeps per interval), which gives the optima's "
+        "ranges; the best is then refined (the refinement subsection), and its range on the "
+        "refined mesh is the throw above. Each throw is the best found from that many "
         "starts; more starts may find a longer one (the full profile: "
         "`dvc exp run -S ocp.throw.multistart.starts=50 -S ocp.throw.vacuum_row=true`)."
     )]  # fmt: skip
@@ -348,7 +358,7 @@ def unforced_block(bvp: pd.DataFrame, reaches: pd.DataFrame, radius: float) -> s
     return render(UNFORCED_TEMPLATE, values).rstrip("\n")
 
 
-def reach_findings(params, reaches: pd.DataFrame) -> list[str]:
+def reach_findings(params, reaches: pd.DataFrame, traj: pd.DataFrame | None = None) -> list[str]:
     """How many reaches converge, meet the replay target (hanging), and diverge open loop
     (upright), each sentence from the table."""
     ok = reaches[reaches.status == "ok"]
@@ -369,7 +379,7 @@ def reach_findings(params, reaches: pd.DataFrame) -> list[str]:
             "rad) on their refined meshes (next subsection)"
             + ("; " + ", ".join(miss.problem.str.split().str[1]) + " do not." if len(miss) else ".")
         )  # fmt: skip
-    out += strength_flags(params, reaches)
+    out += strength_flags(params, reaches, traj)
     up = reaches[(reaches.convention == "upright") & reaches.divergence_rate.notna()]
     if len(up):
         ratio = (up.divergence_rate / up.ftle).median()
@@ -384,24 +394,43 @@ def reach_findings(params, reaches: pd.DataFrame) -> list[str]:
     return out
 
 
-def strength_flags(params, reaches: pd.DataFrame) -> list[str]:
-    """One sentence per reach whose peak |torque| at a joint exceeds that joint's stronger
-    direction's bound (``ocp.throw.tau_flexion``/``tau_extension``, adult male strength):
-    a movement no such arm can make."""
+def strength_flags(params, reaches: pd.DataFrame, traj: pd.DataFrame | None = None) -> list[str]:
+    """One sentence per reach whose torque at a joint exceeds that direction's bound
+    (``ocp.throw.tau_flexion`` for tau_i > 0, ``tau_extension`` for tau_i < 0, each with its
+    source in the throw subsection): a movement beyond the cited strength. The signed peaks
+    come from the dense trajectories (``traj``); without them, the peak |tau| against the
+    weaker direction's bound."""
     t = params.ocp.throw
     names = ("shoulder", "elbow", "wrist")
-    bound = [max(a, b) for a, b in zip(t.tau_flexion, t.tau_extension)]
     out = []
     for _, r in reaches[reaches.status == "ok"].iterrows():
-        over = [f"{n} {r[f'peak_tau{i + 1}']:.0f} N m (bound {bound[i]:g})"
-                for i, n in enumerate(names) if r[f"peak_tau{i + 1}"] > bound[i]]  # fmt: skip
+        over = []
+        d = None
+        if traj is not None:
+            d = traj[(traj.problem == r.problem) & (traj.convention == r.convention)]
+        for i, n in enumerate(names):
+            if d is not None and len(d):
+                hi, lo = float(d[f"tau{i + 1}"].max()), float(d[f"tau{i + 1}"].min())
+            else:
+                hi = lo = math.nan
+            if hi > t.tau_flexion[i]:
+                over.append(f"{n} flexion {hi:.0f} N m (bound {t.tau_flexion[i]:g})")
+            if -lo > t.tau_extension[i]:
+                over.append(f"{n} extension {-lo:.0f} N m (bound {t.tau_extension[i]:g})")
+            if d is None or not len(d):
+                peak, bound = r[f"peak_tau{i + 1}"], min(t.tau_flexion[i], t.tau_extension[i])
+                if peak > bound:
+                    over.append(f"{n} {peak:.0f} N m (weaker bound {bound:g})")
         if over:
-            out.append(f"Flagged: {r.problem.split()[1]} ({r.convention}) needs "
-                       f"{', '.join(over)}, beyond the strength the throw uses.")  # fmt: skip
+            out.append(f"Flagged, beyond physiological strength: {r.problem.split()[1]} "
+                       f"({r.convention}) needs {', '.join(over)}; the bounds are the throw's "
+                       "cited adult strength per direction.")  # fmt: skip
     return out
 
 
-def reach_block(params, reaches: pd.DataFrame, bvp: pd.DataFrame | None) -> str | None:
+def reach_block(
+    params, reaches: pd.DataFrame, bvp: pd.DataFrame | None, traj: pd.DataFrame | None = None
+) -> str | None:
     """The reach subsection: one row per reach, the unforced comparison, the findings."""
     if not len(reaches):
         return None
@@ -419,7 +448,7 @@ def reach_block(params, reaches: pd.DataFrame, bvp: pd.DataFrame | None) -> str 
         "reintegration": REINTEGRATION,
         "rows": "\n".join(rows),
         "unforced": unforced_block(bvp, reaches, radius) if bvp is not None and len(bvp) else None,
-        "findings": "\n".join(reach_findings(params, reaches)),
+        "findings": "\n".join(reach_findings(params, reaches, traj)),
     }).rstrip("\n")  # fmt: skip
 
 
@@ -478,69 +507,166 @@ def refinement_block(params, refine: pd.DataFrame) -> str | None:
     }).rstrip("\n")  # fmt: skip
 
 
-def sensitivity_block(sens: pd.DataFrame | None) -> str | None:
-    """Open- against closed-loop range spread per perturbation group, and the verdict on
-    the paper's hypothesis of lower sensitivity."""
-    if sens is None or not len(sens):
+def _ci(r, spec=".3g") -> str:
+    """A robustness row's mean and interval, "mean [low, high]"."""
+    if not math.isfinite(r["ci_low"]):
+        return f"{r['mean']:{spec}}"
+    return f"{r['mean']:{spec}} [{r['ci_low']:{spec}}, {r['ci_high']:{spec}}]"
+
+
+SIZE_UNITS = {"body": "rel", "torque": "N m", "initial": "rad, rad/s"}
+
+
+def sensitivity_block(robust: pd.DataFrame | None, c) -> str | None:
+    """Open- against closed-loop range spread per perturbation group across seeds (means
+    with t-intervals, ``study.ocp.robustness``), the perfect-tracking share of the body
+    groups, and what the rows do and do not say."""
+    if robust is None or not len(robust):
         return None
-    out = ["| perturbation | size | members | open-loop range spread [m] | "
-           "closed-loop range spread [m] |", "|---|---|---|---|---|"]  # fmt: skip
-    ratios = []
-    for (grid, size), df in sens.groupby(["grid", "size"], sort=False):
-        so = float(np.nanmax(df.open_range) - np.nanmin(df.open_range))
-        sc = float(np.nanmax(df.closed_range) - np.nanmin(df.closed_range))
-        unit = {"body": "rel", "torque": "N m", "initial": "rad, rad/s"}[grid]
-        out.append(f"| {grid} | {size:g} {unit} | {len(df)} | {so:.3g} | {sc:.3g} |")
-        if sc > 0:
-            ratios.append(so / sc)
-    if ratios:
-        lower = sum(r > 1 for r in ratios)
-        out += ["", (
-            f"With the tracker closing the loop, the spread of range is smaller than open "
-            f"loop in {lower} of {len(ratios)} perturbation groups (open/closed spread "
-            f"ratio {min(ratios):.3g} to {max(ratios):.3g}), from one seed and "
-            f"{int(sens.groupby(['grid', 'size']).size().min())} to "
-            f"{int(sens.groupby(['grid', 'size']).size().max())} members per group. This is "
-            "a property of this tracker on this throw; the paper tested the bare pendulum, "
-            "open loop, and found it sensitive."
-        )]  # fmt: skip
+    by = {(g, float(z), q): r for g, z, q, r in
+          zip(robust.grid, robust["size"], robust.quantity, robust.to_dict("records"))}  # fmt: skip
+    groups = list(dict.fromkeys(zip(robust.grid, robust["size"].astype(float))))
+    level = f"{100 * robust.confidence.iloc[0]:g} %"
+    out = [f"| perturbation | size | seeds x members | open-loop spread [m] ({level} CI) | "
+           f"closed-loop spread [m] ({level} CI) | seeds with closed > open | perfect-tracking "
+           f"spread [m] ({level} CI) | perfect / closed ({level} CI) |",
+           "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lower, higher, pairs, above = [], [], 0, 0
+    for g, z in groups:
+        o, cl, d = by[g, z, "open"], by[g, z, "closed"], by[g, z, "closed_minus_open"]
+        perf = by.get((g, z, "perfect")) if g == "body" else None
+        share = by.get((g, z, "perfect_share"))
+        label = f"{g} {z:g} {SIZE_UNITS[g]}"
+        cells = [f"{o['seeds']} x {o['members']}", _ci(o), _ci(cl),
+                 f"{d['positive']} of {d['seeds']}", _ci(perf) if perf else "-",
+                 _ci(share, ".2f") if share else "-"]  # fmt: skip
+        out.append(f"| {g} | {z:g} {SIZE_UNITS[g]} | " + " | ".join(cells) + " |")
+        pairs, above = pairs + d["seeds"], above + d["positive"]
+        if d["ci_high"] < 0:
+            lower.append(label)
+        elif d["ci_low"] > 0:
+            higher.append(label)
+    n_seeds = int(robust.seeds.max())
+    out += ["", (
+        f"Spread: max - min of the throw's range over one seed's members; per group the mean "
+        f"over {n_seeds} seeds (seed s draws its members from numpy default_rng([{c.seed}, s])) "
+        f"with its {level} t-interval, mean +- t(n - 1) SD / sqrt(n). Every member runs the "
+        "native arm open loop (the optimal torques, plus the disturbance) and closed loop "
+        "(Arm3TrackerNative in the fmpy loop); the body members scale "
+        f"{', '.join(c.body_fields)} each by 1 + rel U(-1, 1)."
+    ), "", verdict_sentence(groups, lower, higher, pairs, above, level)]  # fmt: skip
+    perfect = perfect_sentence(by, groups, level)
+    if perfect:
+        out += ["", perfect]
+    out += ["", (
+        "These rows describe this tracker (its gains, one communication step of delay) on "
+        "this throw. The paper tested the bare pendulum, open loop, and found it sensitive; "
+        "a controlled arm is a different system, and nothing here tests the paper's claim."
+    )]  # fmt: skip
     return "\n".join(out)
 
 
-def closed_loop_block(params, nominal: pd.DataFrame | None, sens) -> str | None:
-    """The closed-loop subsection: nominal match per master, sensitivity table, conclusion."""
+def verdict_sentence(groups, lower, higher, pairs: int, above: int, level: str) -> str:
+    """Where the closed loop's spread is smaller or larger than the open loop's, by the
+    interval of their per-seed difference."""
+    n = len(groups)
+    same = n - len(lower) - len(higher)
+    parts = [f"the closed loop spreads the range less than the open loop in {len(lower)} of "
+             f"{n} groups" + (f" ({', '.join(lower)})" if lower else "")]  # fmt: skip
+    if higher:
+        parts.append(f"more in {len(higher)} ({', '.join(higher)})")
+    if same:
+        parts.append(f"in {same} the interval of the difference includes 0")
+    return (
+        f"By the {level} interval of the per-seed difference closed - open spread, "
+        + "; ".join(parts)
+        + f". Seed by seed, the closed-loop spread exceeds the open-loop one in {above} of "
+        f"{pairs} seed-group pairs."
+    )
+
+
+def perfect_sentence(by: dict, groups, level: str) -> str | None:
+    """The share of each body group's closed-loop spread that perfect tracking leaves."""
+    parts = []
+    for g, z in groups:
+        share, perf = by.get((g, z, "perfect_share")), by.get((g, z, "perfect"))
+        if g == "body" and share and perf:
+            parts.append(f"+-{100 * z:g} %: {_ci(perf)} m, a share {_ci(share, '.2f')} of the "
+                         "closed-loop spread")  # fmt: skip
+    if not parts:
+        return None
+    return (
+        "Perfect joint tracking (the reference joint angles and rates prescribed exactly on "
+        "each perturbed body) still spreads the range, because the segment lengths move the "
+        f"hand and the grip point: {'; '.join(parts)} (means, {level} t-intervals). That "
+        "part of the body-group spread no joint-space tracker can remove; it needs a "
+        "reference re-planned for the body."
+    )
+
+
+def match_sentence(ok: pd.DataFrame, tol: float) -> str | None:
+    """The nominal rows against the OCP: what the match does test (the masters, the SSP as
+    a file) and what it does not (the feedback: on the reference it is ~0)."""
+    if not len(ok):
+        return None
+    worst = max(ok.speed_rel.max(), ok.range_rel.max())
+    dy = ok.set_index("master").dy_libcosim
+    return (
+        f"All {len(ok)} runs' release speed and range are "
+        f"{'within' if worst <= tol else 'outside'} {tol:.0%} of the OCP (worst relative "
+        f"difference {worst:.1e}); the fmpy loop on the same native FMUs agrees with libcosim "
+        f"to {dy.get('fmpy', math.nan):.1e} in the state, the pythonfmu pair to "
+        f"{dy.get('fmpy, pythonfmu', math.nan):.1e}. On the reference the tracker's output "
+        f"differs from the feed-forward by at most {ok.feedback_max.max():.1e} N m: these rows "
+        "test the masters and the file, not the feedback."
+    )
+
+
+def feedback_sentence(off: pd.DataFrame, tol: float) -> str | None:
+    """The feedback check: the SSP from an offset start in libcosim, against the open loop."""
+    lc = off[(off.master == "libcosim") & (off.status == "ok")]
+    if not len(lc):
+        return None
+    r = lc.iloc[0]
+    open_rel = abs(r.open_speed - r.ocp_speed) / r.ocp_speed
+    dy = off.set_index("master").dy_libcosim.get("fmpy", math.nan)
+    return (
+        f"The feedback, tested: the same file with the arm's start parameters offset by "
+        f"{r.start_offset:g} (rad, rad/s, a seeded direction of the six states) releases in "
+        f"libcosim at {r.release_speed:.2f} m/s, {r.speed_rel:.1e} relative from the OCP "
+        f"({'within' if r.speed_rel <= tol else 'outside'} {tol:.0%}; range {r.range:.1f} m, "
+        f"{r.range_rel:.1e}), where the optimal torques alone from that start release at "
+        f"{r.open_speed:.2f} m/s ({open_rel:.1e}; range {r.open_range:.1f} m); the tracker's "
+        f"feedback reaches {r.feedback_max:.3g} N m, and the fmpy loop agrees with libcosim to "
+        f"{dy:.1e}."
+    )
+
+
+def closed_loop_block(params, nominal: pd.DataFrame | None, sens, robust=None) -> str | None:
+    """The closed-loop subsection: nominal match per master, the feedback check off the
+    reference, the sensitivity across seeds (``robust``; ``sens`` is its member table)."""
     if nominal is None or not len(nominal):
         return None
     c = params.ocp.closed_loop
     has = "release_speed" in nominal
+    off = nominal.start_offset.fillna(0) > 0 if "start_offset" in nominal else nominal.master == ""
     rows = [
-        f"| {r.master} | ok | {r.release_speed:.6g} | {r.ocp_speed:.6g} | {r.range:.6g} | "
-        f"{r.ocp_range:.6g} | {r.speed_rel:.1e} | {r.range_rel:.1e} |"
+        f"| {r.master} | {r.status} | {r.release_speed:.6g} | {r.ocp_speed:.6g} | "
+        f"{r.range:.6g} | {r.ocp_range:.6g} | {r.speed_rel:.1e} | {r.range_rel:.1e} |"
         if r.status == "ok" and has
         else f"| {r.master} | {r.status}: {r.message} | | | | | | |"
-        for _, r in nominal.iterrows()
+        for _, r in nominal[~off].iterrows()
     ]
-    ok = nominal[nominal.status == "ok"] if has else nominal.iloc[0:0]
-    match = None
-    if len(ok):
-        worst = max(ok.speed_rel.max(), ok.range_rel.max())
-        match = (
-            f"Both masters' release speed and range are "
-            f"{'within' if worst <= c.match_tol else 'outside'} {c.match_tol:.0%} of the OCP "
-            f"(worst relative difference {worst:.1e}); libcosim and the fmpy loop agree to "
-            f"{ok.masters_max_dy.iloc[0]:.1e} in the state."
-            + (
-                f" On this nominal run the tracker's output differs from the feed-forward by "
-                f"at most {ok.feedback_max.max():.1e} N m, so the match re-tests the replay "
-                "of the optimal torques through the SSP, not the feedback."
-                if "feedback_max" in ok
-                else ""
-            )
-        )
+    ok = nominal[~off & (nominal.status == "ok")] if has else nominal.iloc[0:0]
+    _, native = tracker_parameters(params)
     return render(CLOSED_LOOP_TEMPLATE, {
         "body": c.body, "Kp": str(list(c.Kp)), "Kd": str(list(c.Kd)),
-        "tau_max": str(list(tracker_saturation(params))), "rows": "\n".join(rows),
-        "match": match, "sensitivity": sensitivity_block(sens),
+        "bounds": ", ".join(f"{n} [{native[f'tau_min{i}']:g}, {native[f'tau_max{i}']:g}]"
+                            for i, n in enumerate(("shoulder", "elbow", "wrist"), 1)),
+        "tau_sym": str(list(tracker_saturation(params))), "rows": "\n".join(rows),
+        "match": match_sentence(ok, c.match_tol) if len(ok) else None,
+        "feedback": feedback_sentence(nominal[off], c.match_tol) if has else None,
+        "sensitivity": sensitivity_block(robust, c),
     }).rstrip("\n")  # fmt: skip
 
 
@@ -555,9 +681,10 @@ def ocp_section(
     ms: pd.DataFrame | None = None,
     release: pd.DataFrame | None = None,
     traj: pd.DataFrame | None = None,
+    robust: pd.DataFrame | None = None,
 ) -> str:
     """The whole section from the ocp tables (``bvp``: bvp.parquet, for the reaches'
-    unforced comparison)."""
+    unforced comparison; ``robust``: ocp_robustness.parquet)."""
     o = params.ocp
     return render(TEMPLATE, {
         "schemes": ", then ".join(SCHEME_NAMES[s] for s in o.refine.schemes),
@@ -566,8 +693,8 @@ def ocp_section(
         "round_digits": str(o.round_digits),
         "throws": throw_block(params, table[table.problem.str.startswith("throw")], ms,
                               release, traj),
-        "reaches": reach_block(params, table[table.problem.str.startswith("reach")], bvp),
+        "reaches": reach_block(params, table[table.problem.str.startswith("reach")], bvp, traj),
         "refinement": refinement_block(params, refine),
-        "closed_loop": closed_loop_block(params, nominal, sens),
+        "closed_loop": closed_loop_block(params, nominal, sens, robust),
         "figures": images(figures) if figures else None,
     })  # fmt: skip

@@ -48,8 +48,9 @@ def main(argv: list[str] | None = None) -> int:
         lengths = {k: b.lengths for k, b in bodies(params).items()}
         figures = ocp_figures(traj, d, dpi=params.report.dpi, lengths=lengths)
         (d / "ocp.md").write_text(
-            ocp_section(params, table, refine, figures, nominal, sens, bvp, ms, release, traj,
-                        robust=robust)
+            ocp_section(
+                params, table, refine, figures, nominal, sens, bvp, ms, release, traj, robust=robust
+            )
         )
     print(f"ocp_report: {a.out}/ocp.md ({len(figures)} figures)")
     return 0

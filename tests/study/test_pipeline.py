@@ -66,7 +66,7 @@ def clone(tmp_path_factory):
     o["reach"].update(cases=["II-1"], intervals=8)
     o["throw"].update(substeps=4)
     o["refine"].update(levels=3)
-    o["closed_loop"].update(body_rel=[0.01], body_samples=1, initial_samples=1)
+    o["closed_loop"].update(body_rel=[0.01], body_samples=2, initial_samples=2, seeds=2)
     raw["models"].update(files=["models/double_pendulum.yaml"], conventions=["hanging"], tf=0.2)
     (repo / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
     first = sh(["dvc", "repro"], cwd=repo)
@@ -134,6 +134,39 @@ def test_repro_runs_every_stage_and_writes_outputs(clone):
     runs = [m.removesuffix(".mcap") for m in bvp.mcap]
     bvp_f = bvp.assign(**{col: last.loc[runs, n].to_numpy() for col, n in cols.items()})
     check_mcap_against_rows(repo / "data/mcap/bvp", bvp_f, cols)
+
+
+def test_the_ssp_file_as_is_reproduces_the_ocp_release_speed(clone, tmp_path):
+    """data/ssp/throw.ssp, loaded as it stands by a fresh interpreter that imports
+    libcosimpy only (study/ocp/ssp_run.py), releases the ball within 1 % of the OCP's speed;
+    both FMUs in it are native (no Python inside)."""
+    import zipfile
+
+    import arm3
+
+    from study.ocp.cosim import throw_outcome
+    from study.ocp.runs import bodies, throw_problem
+    from study.params import load_params
+
+    repo, _, _ = clone
+    ssp = repo / "data/ssp/throw.ssp"
+    with zipfile.ZipFile(ssp) as z:
+        fmus = sorted(n for n in z.namelist() if n.endswith(".fmu"))
+    assert fmus == ["resources/Arm3Native_fmi2.fmu", "resources/Arm3TrackerNative.fmu"]
+    out = tmp_path / "run.json"
+    sh([sys.executable, str(repo / "study/ocp/ssp_run.py"), str(ssp), str(out)], cwd=tmp_path)
+    run = json.loads(out.read_text())
+    assert run["status"] == "ok", run["message"]
+    y = [run["values"][f"arm.{n}"][-1] for n in arm3.STATE_NAMES]
+    params = load_params(repo / "params.yaml")
+    body = params.ocp.closed_loop.body
+    speed, _ = throw_outcome(y, bodies(params)[body], throw_problem(params))
+    ocp = pd.read_parquet(repo / "data/tables/ocp.parquet")
+    want = ocp[(ocp.problem == "throw") & (ocp.body == body)].release_speed.iloc[0]
+    assert abs(speed - want) <= 0.01 * want
+    robust = pd.read_parquet(repo / "data/tables/ocp_robustness.parquet")
+    assert set(robust.grid) == {"body", "torque", "initial"} and (robust.seeds == 2).all()
+    assert "nothing here tests the paper's claim" in (repo / "data/report/REPORT.md").read_text()
 
 
 def test_second_repro_is_a_noop(clone):

@@ -46,8 +46,9 @@ def test_throw_block_numbers_come_from_the_tables():
     # Drag against the same release in vacuum (1.4 x) and the vacuum-optimised row.
     assert "from 84.0 m (the same release in vacuum) to 60.0 m" in text
     assert "optimised in vacuum the throw reaches 80.0 m" in text
-    # Multistart: 2 of 3 paper starts within 0.1 %, two optima.
-    assert "| paper | 3 | 3 | -60.0000 | 67 % | 60.00 (30.00, 2); 59.00 (29.00, 1) |" in text
+    # Multistart: 2 of 3 paper starts within 0.1 %, two optima; the best as a range [m].
+    assert "| paper | 3 | 3 | 60.0 | 67 % | 60.00 (30.00, 2); 59.00 (29.00, 1) |" in text
+    assert "best objective [m]" not in text
     # The adult's 0.5 deg elbow excess fails the 0.1 deg tolerance, the others pass.
     assert "2 of 3 throws meet the tolerances" in text and "| NO |" in text
     assert "| body | problem | -1 ms | +1 ms |" in text and "| paper | throw | 0.5 | 0.7 |" in text
@@ -70,16 +71,51 @@ def test_plausibility_flags_values_outside_comparable_ranges():
     assert "Fleisig" in text and "(2,291.8) is below Fleisig" not in text
 
 
-def test_reaches_beyond_the_strength_bounds_are_flagged():
+def test_multistart_table_shows_the_refined_range_not_the_first_solve():
+    throws, ms, release = _tables()
+    # The first solve of the best paper start gave 60.0 m; refined, the throw reaches 59.4 m
+    # (the headline): the table's best is the refined one, the optima stay first solves.
+    throws.loc[(throws.body == "paper") & (throws.problem == "throw"), "range"] = 59.4
+    text = throw_block(PARAMS, throws, ms, release, None)
+    assert "| paper | 3 | 3 | 59.4 | 67 % | 60.00 (30.00, 2); 59.00 (29.00, 1) |" in text
+    assert "lands 59.4 m away" in text
+
+
+def test_bounds_and_the_paper_body_are_cited():
+    throws, ms, release = _tables()
+    text = throw_block(PARAMS, throws, ms, release, None)
+    t = PARAMS.ocp.throw
+    for i, joint in enumerate(("shoulder", "elbow", "wrist")):
+        want = (f"{joint} flexion {t.tau_flexion[i]:g} N m ({t.flexion_sources[i]}), "
+                f"extension {t.tau_extension[i]:g} N m ({t.extension_sources[i]})")  # fmt: skip
+        assert want in text
+    assert "Drillis, Contini & Bluestein 1964" in text and "Drillis & Contini 1966" not in text
+
+
+def test_reaches_beyond_the_strength_bounds_are_flagged_per_direction():
     from study.ocp.report import strength_flags
 
+    t = PARAMS.ocp.throw
     reaches = pd.DataFrame([
         {"problem": "reach II-1", "convention": "hanging", "status": "ok",
-         "peak_tau1": 290.0, "peak_tau2": 10.0, "peak_tau3": 1.0},
+         "peak_tau1": 290.0, "peak_tau2": 60.0, "peak_tau3": 1.0},
         {"problem": "reach II-2", "convention": "hanging", "status": "ok",
          "peak_tau1": 20.0, "peak_tau2": 10.0, "peak_tau3": 1.0},
     ])  # fmt: skip
+    # II-1: shoulder flexes at 290 (bound 90) and extends at 100 (within 112); the elbow
+    # extends at 60, above its extension bound 54 though below its flexion bound 62.
+    traj = pd.DataFrame({
+        "problem": ["reach II-1"] * 2 + ["reach II-2"] * 2, "convention": "hanging",
+        "tau1": [290.0, -100.0, 20.0, -20.0], "tau2": [10.0, -60.0, 10.0, -10.0],
+        "tau3": [1.0, -1.0, 1.0, -1.0],
+    })  # fmt: skip
+    out = strength_flags(PARAMS, reaches, traj)
+    assert out == [
+        f"Flagged, beyond physiological strength: II-1 (hanging) needs shoulder flexion 290 N m "
+        f"(bound {t.tau_flexion[0]:g}), elbow extension 60 N m (bound {t.tau_extension[1]:g}); "
+        "the bounds are the throw's cited adult strength per direction."
+    ]
+    # Without the trajectories, the peak |tau| against the weaker direction's bound.
     out = strength_flags(PARAMS, reaches)
-    bound = max(PARAMS.ocp.throw.tau_flexion[0], PARAMS.ocp.throw.tau_extension[0])
-    assert out == [f"Flagged: II-1 (hanging) needs shoulder 290 N m (bound {bound:g}), "
-                   "beyond the strength the throw uses."]  # fmt: skip
+    assert len(out) == 1 and "shoulder 290 N m (weaker bound 90)" in out[0]
+    assert "elbow 60 N m (weaker bound 54)" in out[0]
