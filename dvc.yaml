@@ -466,7 +466,6 @@ stages:
       - study/ocp/multistart.py
       - study/ocp/report.md
       - study/ocp/report.py
-      - study/ocp/robustness.py
       - study/ocp/runs.py
       - study/ocp/ssp_run.py
       - study/ocp/templates/closed_loop.md
