@@ -184,9 +184,7 @@ def write_ssp(
         raise ValueError(f"the arm and the tracker share the file name {arm_fmu.name!r}")
     sources = (arm_fmu.name, tracker_fmu.name)
     entries = {
-        "SystemStructure.ssd": ssd_xml(
-            arm_start, stop_time, step, tracker_start, sources
-        ).encode(),  # fmt: skip
+        "SystemStructure.ssd": ssd_xml(arm_start, stop_time, step, tracker_start, sources).encode(),
         f"resources/{sources[0]}": arm_fmu.read_bytes(),
         f"resources/{sources[1]}": tracker_fmu.read_bytes(),
     }

@@ -531,7 +531,7 @@ def sensitivity_block(robust: pd.DataFrame | None, c) -> str | None:
            f"closed-loop spread [m] ({level} CI) | seeds with closed > open | perfect-tracking "
            f"spread [m] ({level} CI) | perfect / closed ({level} CI) |",
            "|---|---|---|---|---|---|---|---|"]  # fmt: skip
-    lower, higher, pairs, above = [], [], 0, 0
+    lower, higher, same, pairs, above = [], [], [], 0, 0
     for g, z in groups:
         o, cl, d = by[g, z, "open"], by[g, z, "closed"], by[g, z, "closed_minus_open"]
         perf = by.get((g, z, "perfect")) if g == "body" else None
@@ -542,10 +542,14 @@ def sensitivity_block(robust: pd.DataFrame | None, c) -> str | None:
                  _ci(share, ".2f") if share else "-"]  # fmt: skip
         out.append(f"| {g} | {z:g} {SIZE_UNITS[g]} | " + " | ".join(cells) + " |")
         pairs, above = pairs + d["seeds"], above + d["positive"]
+        if not math.isfinite(d["ci_low"]):
+            continue  # one seed: no interval, the group is in no verdict
         if d["ci_high"] < 0:
             lower.append(label)
         elif d["ci_low"] > 0:
             higher.append(label)
+        else:
+            same.append(label)
     n_seeds = int(robust.seeds.max())
     out += ["", (
         f"Spread: max - min of the throw's range over one seed's members; per group the mean "
@@ -554,7 +558,7 @@ def sensitivity_block(robust: pd.DataFrame | None, c) -> str | None:
         "native arm open loop (the optimal torques, plus the disturbance) and closed loop "
         "(Arm3TrackerNative in the fmpy loop); the body members scale "
         f"{', '.join(c.body_fields)} each by 1 + rel U(-1, 1)."
-    ), "", verdict_sentence(groups, lower, higher, pairs, above, level)]  # fmt: skip
+    ), "", verdict_sentence(lower, higher, same, pairs, above, level)]  # fmt: skip
     perfect = perfect_sentence(by, groups, level)
     if perfect:
         out += ["", perfect]
@@ -566,17 +570,16 @@ def sensitivity_block(robust: pd.DataFrame | None, c) -> str | None:
     return "\n".join(out)
 
 
-def verdict_sentence(groups, lower, higher, pairs: int, above: int, level: str) -> str:
+def verdict_sentence(lower, higher, same, pairs: int, above: int, level: str) -> str:
     """Where the closed loop's spread is smaller or larger than the open loop's, by the
-    interval of their per-seed difference."""
-    n = len(groups)
-    same = n - len(lower) - len(higher)
+    interval of their per-seed difference (groups with an interval only)."""
+    n = len(lower) + len(higher) + len(same)
     parts = [f"the closed loop spreads the range less than the open loop in {len(lower)} of "
              f"{n} groups" + (f" ({', '.join(lower)})" if lower else "")]  # fmt: skip
     if higher:
         parts.append(f"more in {len(higher)} ({', '.join(higher)})")
     if same:
-        parts.append(f"in {same} the interval of the difference includes 0")
+        parts.append(f"in {len(same)} the interval of the difference includes 0")
     return (
         f"By the {level} interval of the per-seed difference closed - open spread, "
         + "; ".join(parts)
