@@ -313,13 +313,13 @@ ocp:                       # optimal movements (study/ocp; declared in study/par
     tau_flexion: [90.0, 62.0, 12.2]     # [N m] shoulder, elbow, wrist
     tau_extension: [112.0, 54.0, 7.1]   # [N m] shoulder, elbow, wrist
     flexion_sources:
-      - "isometric at 0 deg, 26 young men (Dynamic shoulder flexion strength for use in occupational risk analysis; values checked, authors not)"
-      - "concentric isokinetic 0.78 N m/kg at 80 kg, 199 men (Lategan & Kruger 2003)"
-      - "peak isometric, 10 men (Delp, Grierson & Buchanan 1996, J Biomech 29:1371)"
+      - "isometric at 0 deg, 26 young men; 'Dynamic shoulder flexion strength for use in occupational risk analysis', values checked, authors not"
+      - "concentric isokinetic 0.78 N m/kg at 80 kg, 199 men; Lategan & Kruger 2003"
+      - "peak isometric, 10 men; Delp, Grierson & Buchanan 1996, J Biomech 29:1371"
     extension_sources:
-      - "derived: 5/4 x flexion (isokinetic extension:flexion 5:4, Arch Phys Med Rehabil 1985 66:384, usually cited as Ivey et al.)"
-      - "concentric isokinetic 0.67 N m/kg at 80 kg, 199 men (Lategan & Kruger 2003)"
-      - "peak isometric, 10 men (Delp, Grierson & Buchanan 1996, J Biomech 29:1371)"
+      - "derived, 5/4 x flexion from the isokinetic extension:flexion ratio 5:4; Arch Phys Med Rehabil 1985 66:384, usually cited as Ivey et al."
+      - "concentric isokinetic 0.67 N m/kg at 80 kg, 199 men; Lategan & Kruger 2003"
+      - "peak isometric, 10 men; Delp, Grierson & Buchanan 1996, J Biomech 29:1371"
     shoulder: [-1.0, pi]             # [rad] theta1 (extension 57 deg .. full flexion)
     elbow: [0.0, 2.6]                # [rad] theta2 - theta1 (straight .. 150 deg flexion)
     wrist: [-1.2, 1.4]               # [rad] theta3 - theta2 (extension 70 deg .. flexion 80 deg)
@@ -384,7 +384,7 @@ ocp:                       # optimal movements (study/ocp; declared in study/par
     dense_levels: 2                  # at most this many warm re-solves, each doubling the substeps
                                      # (where the path constraints are imposed) of every interval
                                      # whose dense joint-limit excess passes angle_tol
-  paper_body_source: "Drillis, Contini & Bluestein 1964, Artificial Limbs 8(1):44-66 (the paper's ref. [5], printed there as volume 25)"
+  paper_body_source: "Drillis, Contini & Bluestein 1964, Artificial Limbs 8(1):44-66, the paper's ref. [5], which prints the volume as 25"
   closed_loop:             # Arm3Native + Arm3TrackerNative (data/ssp/throw.ssp), the throw of `body`
     body: adult
     Kp: [50.0, 25.0, 1.0]            # [N m/rad] shoulder, elbow, wrist (4x higher gains amplify
