@@ -160,10 +160,12 @@ def test_the_ssp_file_as_is_reproduces_the_ocp_release_speed(clone, tmp_path):
     y = [run["values"][f"arm.{n}"][-1] for n in arm3.STATE_NAMES]
     params = load_params(repo / "params.yaml")
     body = params.ocp.closed_loop.body
-    speed, _ = throw_outcome(y, bodies(params)[body], throw_problem(params))
+    arm = bodies(params)[body].replace(convention=arm3.HANGING)  # the throw's convention
+    speed, range_m = throw_outcome(y, arm, throw_problem(params))
     ocp = pd.read_parquet(repo / "data/tables/ocp.parquet")
-    want = ocp[(ocp.problem == "throw") & (ocp.body == body)].release_speed.iloc[0]
-    assert abs(speed - want) <= 0.01 * want
+    want = ocp[(ocp.problem == "throw") & (ocp.body == body)].iloc[0]
+    assert abs(speed - want.release_speed) <= 0.01 * want.release_speed
+    assert abs(range_m - want.range) <= 0.01 * want.range
     robust = pd.read_parquet(repo / "data/tables/ocp_robustness.parquet")
     assert set(robust.grid) == {"body", "torque", "initial"} and (robust.seeds == 2).all()
     assert "nothing here tests the paper's claim" in (repo / "data/report/REPORT.md").read_text()
