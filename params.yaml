@@ -171,7 +171,12 @@ bvp:
           screen_rtol: 1.0e-5  # [-] screening integration (1e-4 and 1e-6 rank alike on II-2)
           deflation_rounds: 0  # deflated Newton rounds from the same starts
         paths: []          # kinds: tf, target, gravity, amplitude (study/bvp/search/paths.py)
-      full:                # dvc exp run -S bvp.search.profile=full
+      full:                # dvc exp run -S bvp.search.profile=full (docs/study.md: its recorded
+                           # run, 27 min wall / 12 min CPU on this shared box at load 4-14).
+                           # Per-row trials (one seed, no deflation) found 5, 17, 17, 1, 5, 8
+                           # verified roots; deflation and the paths add the rest. One seed:
+                           # more would add ~6 min CPU each (the quick profile's seed 19 is
+                           # the independent second one that docs/study.md compares)
         multistart:
           rows:            # II-4: its one known root is slow (|omega0| < 8 rad/s) with a tiny
                            # basin; one box-50 multistart (seed 1) found it, no box-80 run did
@@ -182,7 +187,7 @@ bvp:
             II-5: {starts: 32768, newton_starts: 256, box: 80.0}
             II-6: {starts: 32768, newton_starts: 256, box: 80.0}
           select_radius: 3.0
-          seeds: [1, 2, 3, 4]
+          seeds: [1]
           screen_rtol: 1.0e-5
           deflation_rounds: 1
         paths: [tf, target, gravity, amplitude]

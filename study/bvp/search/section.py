@@ -138,12 +138,25 @@ def search_values(table: pd.DataFrame, br: pd.DataFrame, effort: pd.DataFrame, p
         "findings": " ".join(finding(r) for r in v.itertuples()),
         "branch_table": branch_markdown(br),
         "effort_table": md_table(effort_table(v)),
-        "full_profile": "The full search (more seeds and starts, deflation, every "
-        "continuation path): `dvc exp run -S bvp.search.profile=full` (docs/study.md; not "
-        "run to completion on this 2-core machine, so no full-profile counts are reported)."
-        if quick
-        else None,
+        "full_profile": full_profile_sentence(params) if quick else None,
     }
+
+
+def full_profile_sentence(params: Params) -> str:
+    """What the full profile runs (from ``bvp.search.profiles.full``) and where its
+    recorded run is: this report is generated from the profile that ran."""
+    full = params.bvp.search.profiles.full
+    ms = full.multistart
+    starts = sorted({(r.starts, r.newton_starts) for r in ms.rows})
+    per_row = " or ".join(f"{a:,} screened and {b:,} Newton starts" for a, b in starts)
+    return (
+        f"The full search ({per_row} per row, seed{'s' if len(ms.seeds) > 1 else ''} "
+        f"{', '.join(map(str, ms.seeds))}, "
+        f"{ms.deflation_rounds} deflated round{'' if ms.deflation_rounds == 1 else 's'}, "
+        f"paths: {', '.join(full.paths) or 'none'}) is `dvc exp run -S "
+        "bvp.search.profile=full`; docs/study.md records its run on this machine (per-row "
+        "branch counts, effort and wall time), which this report does not regenerate."
+    )
 
 
 def search_section(table: pd.DataFrame, br: pd.DataFrame, effort: pd.DataFrame, params: Params):

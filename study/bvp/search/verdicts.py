@@ -39,7 +39,7 @@ def upright_seeds(params: Params, table_path, traj_path) -> dict:
     return out
 
 
-def _row_effort(effort: pd.DataFrame, case: str, convention: str) -> dict:
+def row_effort(effort: pd.DataFrame, case: str, convention: str) -> dict:
     """The effort spent on one row: its own methods plus every path that marks it."""
     e = effort[effort.convention == convention]
     on_path = e.kind.isin(PATH_KINDS)
@@ -82,7 +82,7 @@ def verdict_rows(branches: pd.DataFrame, effort: pd.DataFrame, params: Params) -
     for conv in params.bvp.search.conventions:
         for case in params.bvp.cases:
             g = b[(b.case == case.case) & (b.convention == conv)].sort_values("branch")
-            eff = _row_effort(effort, case.case, conv)
+            eff = row_effort(effort, case.case, conv)
             paper = g.branch[g.paper_guess]
             flat = g.branch[g.found_by.str.split("; ").apply(lambda m: "flat" in m)]
             best = g.iloc[0] if len(g) else None

@@ -87,3 +87,60 @@ def test_the_verdict_table_stands_beside_the_papers_outcome(tables):
     assert "No Solution" in rows["II-5"] and NONE_FOUND in rows["II-5"]
     assert "Fig. 5" in rows["II-2"] and "2 verified branches" in rows["II-2"]
     assert math.isclose(float(rows["II-2"].split(" | ")[-1].strip(" |")), 4)
+
+
+def _md_rows(text: str) -> dict[str, list[str]]:
+    """{first cell: cells} of the first markdown table in ``text``."""
+    table = text.split("\n\n")[0].splitlines()[2:]
+    return {ln.split(" | ")[0].strip("| "): [c.strip() for c in ln.strip("|").split("|")]
+            for ln in table}  # fmt: skip
+
+
+def test_summary_prints_every_row_with_its_count_least_energy_and_searches(tables):
+    """``python -m study.bvp.search.summary``: fed the tables, it lists every searched row
+    (rows without a branch from the effort table), the least-energy branch of each and how
+    many branches each kind of search found; the effort table sums the row's effort."""
+    from study.bvp.search import summary as sm
+
+    _, br, effort = tables
+    text = sm.summary(br, effort)
+    rows = _md_rows(text)
+    assert list(rows) == [c.case for c in PARAMS.bvp.cases]
+    assert rows["II-2"][2:7] == ["2", "31.5", "(1.179, -19.39, 23.94)", "multistart s19 (4)",
+                                 "multistart 2, flat 1"]  # fmt: skip
+    assert rows["II-4"][2] == NONE_FOUND and rows["II-4"][3] == "—"
+    assert rows["II-6"][6] == "paper 1, multistart 1"
+    eff = _md_rows(text.split("\n\n")[1])
+    assert eff["II-4"][2:4] == ["2,048", "12 / 12"] and eff["II-4"][-1] == "4.5"
+    assert "Continuation paths traced: 0." in text
+    # Without the effort table only the rows with branches appear.
+    assert list(_md_rows(sm.summary(br))) == ["II-2", "II-6"]
+
+
+def test_summary_command_reads_the_parquet_files(tables, tmp_path, capsys):
+    from study.bvp.search import summary as sm
+
+    _, br, effort = tables
+    br.to_parquet(tmp_path / "b.parquet")
+    effort.to_parquet(tmp_path / "e.parquet")
+    assert sm.main([str(tmp_path / "b.parquet"), "--effort", str(tmp_path / "e.parquet")]) == 0
+    assert capsys.readouterr().out.strip() == sm.summary(br, effort)
+
+
+def test_search_kind_is_the_first_word_of_a_method():
+    from study.bvp.search.summary import kind
+
+    assert [kind(m) for m in ("multistart s1", "deflation 1 s2", "tf II-1 -> II-4", "paper")] \
+        == ["multistart", "deflation", "tf", "paper"]  # fmt: skip
+
+
+def test_the_quick_report_names_the_full_profile_from_its_settings(tables):
+    """The pointer to the full search quotes bvp.search.profiles.full, not typed numbers."""
+    from study.bvp.search.section import full_profile_sentence
+
+    full = PARAMS.bvp.search.profiles.full
+    text = full_profile_sentence(PARAMS)
+    for r in full.multistart.rows:
+        assert f"{r.starts:,} screened and {r.newton_starts:,} Newton starts" in text
+    assert ", ".join(full.paths) in text and "dvc exp run -S bvp.search.profile=full" in text
+    assert PARAMS.bvp.search.profile == "quick" and text in search_section(*tables, PARAMS)
