@@ -345,12 +345,42 @@ stages:
       - data/metrics/grids_bvp.json:
           cache: false
 
+  t_pred:
+    cmd: >-
+      python -m study.stages.t_pred params.yaml --table data/tables/t_pred.parquet
+      --metrics data/metrics/t_pred.json
+    deps:
+      - fmu_src
+      - study/__init__.py
+      - study/grids/__init__.py
+      - study/grids/checks.py
+      - study/grids/engine.py
+      - study/grids/executors.py
+      - study/grids/fmu_job.py
+      - study/grids/members.py
+      - study/grids/t_pred.py
+      - study/io/__init__.py
+      - study/io/atomic.py
+      - study/params
+      - study/stages/__init__.py
+      - study/stages/t_pred.py
+    params:
+      - study
+      - body
+      - ivp.cases
+      - grids
+    outs:
+      - data/tables/t_pred.parquet
+    metrics:
+      - data/metrics/t_pred.json:
+          cache: false
+
   grids_report:
     cmd: >-
       python -m study.stages.grids_report params.yaml --tables data/tables/grids
       --ftle data/tables/ftle.parquet --bvp data/tables/grids_bvp.parquet
       --metrics data/metrics/grids.json --bvp-metrics data/metrics/grids_bvp.json
-      --out data/report_grids
+      --t-pred data/tables/t_pred.parquet --out data/report_grids
     deps:
       - fmu_src
       - study/__init__.py
@@ -358,6 +388,7 @@ stages:
       - study/grids/figures.py
       - study/grids/report.md
       - study/grids/report.py
+      - study/grids/t_pred_report.py
       - study/io/__init__.py
       - study/io/atomic.py
       - study/params
@@ -372,6 +403,7 @@ stages:
       - data/tables/grids_bvp.parquet
       - data/metrics/grids.json
       - data/metrics/grids_bvp.json
+      - data/tables/t_pred.parquet
     params:
       - grids
       - bvp.verification.threshold

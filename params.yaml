@@ -219,6 +219,10 @@ grids:                     # perturbation grids (study/grids; declared in study/
                            # the horizon belongs to an integrator and tolerance pair, so the
                            # report states its spread over the pairs (issue 19: 1e-10/1e-11
                            # parts ~0.4-0.8 s before 1e-12/1e-13)
+  t_pred_integrators: [dopri5, dop853]  # the t_pred stage (study/grids/t_pred.py): t_pred of
+                           # each at the grid's rtol and every t_pred_rtols pair, so the report
+                           # states its range over integrators and tolerances; dopri5 = the
+                           # grids' compiled members, dop853 = scipy's solve_ivp (~11 s CPU)
   cases: [I-1, I-2, I-3, I-4]
   conventions: [upright, hanging]
   ftle_horizons: [0.5, 1, 2, 5]   # [s]

@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 from arm3.names import HANGING, STATE_NAMES, UPRIGHT
 
+from study.grids import t_pred_report
 from study.grids.figures import figure_case
 from study.params import GridsSettings, Params
 from study.report.markdown import md_table, sci, share, sig, span, wilson
@@ -215,9 +216,10 @@ def horizon_clause(up: pd.DataFrame, level: float) -> str:
     )
 
 
-def sensitivity_sentence(ftle, ini, tiny, pred, params: Params) -> str | None:
+def sensitivity_sentence(ftle, ini, tiny, pred, params: Params, tp=None) -> str | None:
     """The paper's sensitivity claim in its (upright) convention: the FTLE at 1 s and the
-    share of the smallest perturbations that diverge before t_pred."""
+    share of the smallest perturbations that diverge before t_pred; with ``tp`` (the
+    t_pred table over integrators) also t_pred's range over them."""
     g = params.grids
     t_ref = 1.0 if (ftle["T"] == 1.0).any() else float(ftle["T"].min())
     up1 = ftle[(ftle["T"] == t_ref) & (ftle["convention"] == UPRIGHT)]["ftle"]
@@ -240,8 +242,9 @@ def sensitivity_sentence(ftle, ini, tiny, pred, params: Params) -> str | None:
         + "; the interval covers sampling only, not the cut-off)"
         + f"; t_pred = {span(up_pred)} s is where the grid's integrator at rtol = atol "
         f"{sci(g.rtol)} and at 10x tighter part by {sci(g.threshold)} rad: a horizon of that "
-        "integrator and tolerance pair, not of the arm (a tighter or different integrator "
-        "parts later). The growth is the instability of an inverted triple pendulum, not a "
+        "integrator and tolerance pair, not of the arm"
+        + t_pred_report.sensitivity_clause(tp, UPRIGHT)
+        + ". The growth is the instability of an inverted triple pendulum, not a "
         "defect of the equations."
     )
 
@@ -302,10 +305,11 @@ def bvp_grid_sentence(sh: pd.DataFrame, col: pd.DataFrame, params: Params) -> st
     )
 
 
-def conclusion(ftle, ini, tiny, pred, sh, col, params: Params) -> str:
-    """The conclusion paragraph: the sensitivity claim, the hanging arm, the BVP remedy."""
+def conclusion(ftle, ini, tiny, pred, sh, col, params: Params, tp=None) -> str:
+    """The conclusion paragraph: the sensitivity claim, the hanging arm, the BVP remedy
+    (``tp``: the t_pred table over integrators, or None)."""
     parts = (
-        sensitivity_sentence(ftle, ini, tiny, pred, params),
+        sensitivity_sentence(ftle, ini, tiny, pred, params, tp),
         hanging_sentence(ftle, ini, tiny, params),
         bvp_grid_sentence(sh, col, params),
     )
@@ -352,6 +356,8 @@ def overview_values(tables: dict, m: dict, mb: dict, params: Params) -> dict:
         "threshold": sci(g.threshold),
         "predictability_table": md_table(predictability_table(tables["predictability"])),
         "predictability_sentence": predictability_sentence(tables["predictability"]),
+        "t_pred_table": md_table(t_pred_report.range_table(tables["t_pred"])),
+        "t_pred_sentence": t_pred_report.integrators_sentence(tables["t_pred"]),
         "fmu_sentence": fmu_sentence(tables["fmu_check"], g),
     }
 
@@ -405,7 +411,8 @@ def grids_section(
     tables: dict, ftle: pd.DataFrame, bvp: pd.DataFrame, m: dict, mb: dict, params: Params
 ) -> str:
     """The grids section of REPORT.md from the grid tables (``tables``: the six tables of
-    ``data/tables/grids``), the FTLE and BVP-grid tables and both stages' metrics."""
+    ``data/tables/grids`` and ``t_pred``, the t_pred stage's table), the FTLE and BVP-grid
+    tables and both stages' metrics."""
     ini = tables["initial"]
     tiny = exact_delta(ini["delta"], ini["delta"].min())  # the smallest perturbation
     sh, col = bvp[bvp["method"] == "shooting"], bvp[bvp["method"] == "collocation"]
@@ -413,6 +420,8 @@ def grids_section(
         **overview_values(tables, m, mb, params),
         **perturbation_values(tables, ftle, params),
         **bvp_values(bvp, mb),
-        "conclusion": conclusion(ftle, ini, tiny, tables["predictability"], sh, col, params),
+        "conclusion": conclusion(
+            ftle, ini, tiny, tables["predictability"], sh, col, params, tables["t_pred"]
+        ),
     }
     return render(TEMPLATE, values)

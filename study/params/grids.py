@@ -14,6 +14,7 @@ from study.params.schema import param
 
 EXECUTORS = ("local", "dask")
 INTEGRATORS = ("dopri5", "rk4")
+T_PRED_INTEGRATORS = ("dopri5", "dop853")  # study.grids.t_pred
 # Error-controlled members must be at least this tight (rtol = atol <= 1e-10): looser ones
 # let the integration error, not the arm, decide the statistics past ~1 s.
 MAX_GRID_TOL = 1e-10
@@ -116,6 +117,10 @@ class GridsSettings:
     t_pred_rtols: tuple[float, ...] = param(
         "-", "further rtol = atol pairs (each against 10x tighter) of t_pred's spread", gt=0,
         min_items=0,
+    )  # fmt: skip
+    t_pred_integrators: tuple[str, ...] = param(
+        doc="integrators of the t_pred stage (each at every rtol pair)",
+        choices=T_PRED_INTEGRATORS, distinct=True,
     )  # fmt: skip
     cases: tuple[str, ...] = param(
         doc="Table I rows",

@@ -84,6 +84,7 @@ def test_repro_runs_every_stage_and_writes_outputs(clone):
         "bvp_report",
         "grids",
         "grids_bvp",
+        "t_pred",
         "grids_report",
         "ocp",
         "ocp_report",

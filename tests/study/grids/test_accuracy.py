@@ -243,6 +243,13 @@ def test_grid_sentences_follow_the_tables(long_results):
     quiet.loc[up, "t_exceed"] = np.nan
     after = rep.conclusion(ftle, quiet, tiny, res.pred, pd.DataFrame(), pd.DataFrame(), params)
     assert f"0/{n} = 0 %" in after and after != before
+    # With the t_pred stage's table, the conclusion states t_pred's range over integrators.
+    from tests.study.grids.test_t_pred import FED
+
+    over = rep.conclusion(ftle, ini, tiny, res.pred, pd.DataFrame(), pd.DataFrame(), params, FED)
+    pairs = "1e-10/1e-11, 1e-12/1e-13"
+    assert f"over DOPRI5 and DOP853 at the pairs {pairs} it spans 3.76-4.66 s" in over
+    assert "spans 3.76-4.66 s" not in before
     # The predictability sentence follows the predictability table.
     assert "never part" in rep.predictability_sentence(res.pred)
     parted = res.pred.assign(t_pred=[0.7] * len(res.pred))
