@@ -171,7 +171,12 @@ bvp:
           screen_rtol: 1.0e-5  # [-] screening integration (1e-4 and 1e-6 rank alike on II-2)
           deflation_rounds: 0  # deflated Newton rounds from the same starts
         paths: []          # kinds: tf, target, gravity, amplitude (study/bvp/search/paths.py)
-      full:                # dvc exp run -S bvp.search.profile=full
+      full:                # dvc exp run -S bvp.search.profile=full (docs/study.md: its recorded
+                           # run, 27 min wall / 12 min CPU on this shared box at load 4-14).
+                           # Per-row trials (one seed, no deflation) found 5, 17, 17, 1, 5, 8
+                           # verified roots; deflation and the paths add the rest. One seed:
+                           # more would add ~6 min CPU each (the quick profile's seed 19 is
+                           # the independent second one that docs/study.md compares)
         multistart:
           rows:            # II-4: its one known root is slow (|omega0| < 8 rad/s) with a tiny
                            # basin; one box-50 multistart (seed 1) found it, no box-80 run did
@@ -182,7 +187,7 @@ bvp:
             II-5: {starts: 32768, newton_starts: 256, box: 80.0}
             II-6: {starts: 32768, newton_starts: 256, box: 80.0}
           select_radius: 3.0
-          seeds: [1, 2, 3, 4]
+          seeds: [1]
           screen_rtol: 1.0e-5
           deflation_rounds: 1
         paths: [tf, target, gravity, amplitude]
@@ -214,6 +219,10 @@ grids:                     # perturbation grids (study/grids; declared in study/
                            # the horizon belongs to an integrator and tolerance pair, so the
                            # report states its spread over the pairs (issue 19: 1e-10/1e-11
                            # parts ~0.4-0.8 s before 1e-12/1e-13)
+  t_pred_integrators: [dopri5, dop853]  # the t_pred stage (study/grids/t_pred.py): t_pred of
+                           # each at the grid's rtol and every t_pred_rtols pair, so the report
+                           # states its range over integrators and tolerances; dopri5 = the
+                           # grids' compiled members, dop853 = scipy's solve_ivp (~11 s CPU)
   cases: [I-1, I-2, I-3, I-4]
   conventions: [upright, hanging]
   ftle_horizons: [0.5, 1, 2, 5]   # [s]
