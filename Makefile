@@ -49,15 +49,18 @@ fmu: venv
 # two `dvc repro` processes on disjoint parts of the DAG run side by side (DVC's documented way to
 # parallelise; --wait-for-lock makes each wait out the other's bookkeeping). After the shared fmu
 # stage, lane A runs the Table II chain and the optimal movements, lane B everything else, each
-# with its screenshots; the last `dvc repro` (report) needs both.
-LANE_A := bvp_report ocp_report viewer_opt
-LANE_B := crosscheck_report ivp_report grids_report models_report viewer_sim
+# with its screenshots; the last `dvc repro` (report) needs both. Each lane lists its stages in
+# order and runs them --single-item: even an up-to-date upstream stage (fmu) takes a write lock on
+# its outs when a lane reproduces it, which fails while the other lane reads them
+# (tests/study/test_lanes.py checks that the lists are complete, ordered and disjoint).
+LANE_A := bvp bvp_search bvp_report ocp ocp_report viewer_opt
+LANE_B := crosscheck crosscheck_report ivp ivp_report grids grids_bvp t_pred grids_report models models_report viewer_sim
 repro: venv
 	# DVC deletes a stage's outs before running it, so bad params must stop us before dvc starts.
 	python -m study.params params.yaml
 	dvc repro fmu
-	dvc --wait-for-lock repro $(LANE_A) & lane_a=$$!; \
-	  dvc --wait-for-lock repro $(LANE_B); lane_b=$$?; \
+	dvc --wait-for-lock repro --single-item $(LANE_A) & lane_a=$$!; \
+	  dvc --wait-for-lock repro --single-item $(LANE_B); lane_b=$$?; \
 	  wait $$lane_a; lane_a=$$?; \
 	  test $$lane_a -eq 0 -a $$lane_b -eq 0 || { echo "repro: lane A exit $$lane_a, lane B exit $$lane_b" >&2; exit 1; }
 	dvc repro

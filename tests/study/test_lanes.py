@@ -1,6 +1,8 @@
-"""`make repro`'s two lanes (Makefile LANE_A, LANE_B): two `dvc repro` processes run side by
-side after the fmu stage, so no stage may be upstream of both (both would run it at once and
-one would fail on DVC's read/write lock), and no stage may write what the other lane reads."""
+"""`make repro`'s two lanes (Makefile LANE_A, LANE_B): two `dvc repro --single-item`
+processes run side by side after the fmu stage. So each lane must list every stage upstream
+of its own (except fmu) in an order that runs a stage after its inputs, no stage may be in
+both (both would run it at once and one would fail on DVC's read/write lock), no stage may
+write what the other lane reads, and only ``report`` is left for the last ``dvc repro``."""
 
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = {"fmu"}  # run by `make repro` before the lanes start
+LAST = {"report"}  # run by the final `dvc repro`
 
 
 def lanes() -> dict[str, list[str]]:
@@ -57,6 +60,17 @@ def test_lanes_name_stages_and_share_only_fmu():
         assert names and set(names) <= set(stages), names
     a, b = (upstream(ln[k], stages) - SHARED for k in ("LANE_A", "LANE_B"))
     assert not a & b, f"stages in both lanes: {sorted(a & b)}"
+
+
+def test_each_lane_lists_its_upstream_in_order_and_leaves_only_report():
+    stages = _stages()
+    ln = lanes()
+    for names in ln.values():
+        assert set(names) == upstream(names, stages) - SHARED, names
+        for i, name in enumerate(names):
+            before = upstream([name], stages) - SHARED - {name}
+            assert before <= set(names[:i]), (name, sorted(before - set(names[:i])))
+    assert set(stages) - SHARED - set(ln["LANE_A"]) - set(ln["LANE_B"]) == LAST
 
 
 def test_no_lane_writes_what_the_other_reads():
