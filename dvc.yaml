@@ -430,6 +430,33 @@ stages:
       - data/ssp/throw.ssp
       - data/mcap/ocp
 
+  ocp_muscles:
+    cmd: >-
+      python -m study.stages.ocp_muscles params.yaml --arm-fmu data/fmu/Arm3Native_fmi2.fmu
+      --table data/tables/ocp_muscles.parquet
+      --traj data/tables/ocp_muscles_trajectories.parquet
+      --multistart data/tables/ocp_muscles_multistart.parquet
+      --release data/tables/ocp_muscles_release.parquet
+      --ssp data/ssp/throw_muscles.ssp --ssp-table data/tables/ocp_muscles_ssp.parquet
+      --mcap data/mcap/ocp_muscles
+    deps:
+      - fmu_src
+      - models/muscles/arm_planar.yaml
+      - study/params
+      - data/fmu/Arm3Native_fmi2.fmu
+    params:
+      - viewer.log
+      - study
+      - ocp
+    outs:
+      - data/tables/ocp_muscles.parquet
+      - data/tables/ocp_muscles_trajectories.parquet
+      - data/tables/ocp_muscles_multistart.parquet
+      - data/tables/ocp_muscles_release.parquet
+      - data/tables/ocp_muscles_ssp.parquet
+      - data/ssp/throw_muscles.ssp
+      - data/mcap/ocp_muscles
+
   ocp_report:
     cmd: >-
       python -m study.stages.ocp_report params.yaml --table data/tables/ocp.parquet
@@ -437,6 +464,10 @@ stages:
       --closed-loop data/tables/ocp_closed_loop.parquet
       --sensitivity data/tables/ocp_sensitivity.parquet --bvp data/tables/bvp.parquet
       --multistart data/tables/ocp_multistart.parquet --release data/tables/ocp_release.parquet
+      --muscles data/tables/ocp_muscles.parquet
+      --muscles-traj data/tables/ocp_muscles_trajectories.parquet
+      --muscles-multistart data/tables/ocp_muscles_multistart.parquet
+      --muscles-ssp data/tables/ocp_muscles_ssp.parquet
       --out data/report_ocp
     deps:
       - fmu_src
@@ -482,6 +513,10 @@ stages:
       - data/tables/bvp.parquet
       - data/tables/ocp_multistart.parquet
       - data/tables/ocp_release.parquet
+      - data/tables/ocp_muscles.parquet
+      - data/tables/ocp_muscles_trajectories.parquet
+      - data/tables/ocp_muscles_multistart.parquet
+      - data/tables/ocp_muscles_ssp.parquet
     params:
       - body
       - bvp.cases

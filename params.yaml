@@ -395,6 +395,37 @@ ocp:                       # optimal movements (study/ocp; declared in study/par
     initial_deltas: [1.0e-3]         # [rad, rad/s] |y0 perturbation| (random directions of R^6)
     initial_samples: 6
 
+  muscles:                 # the muscle-driven throw (study/ocp/muscle_throw.py, stage ocp_muscles); the
+                           # start posture, ranges, release interval and ball are ocp.throw's
+    muscle_set: models/muscles/arm_planar.yaml   # 18 De Groote-Fregly muscles (docs/muscles.md)
+    tendon: rigid            # rigid | as_set. The set's explicit compliant tendons are stiff for RK4
+                             # substeps: Jacobian eigenvalues to -3.5e3 1/s at a_min (RK4 needs h <=
+                             # 0.8 ms) against -6.7e2 1/s rigid (measured; docs/ocp.md)
+    body: adult              # the muscle set is adult male data (OpenSim arm26, Holzbaur 2005)
+    effort_weight: 1.0e-3    # [m/s] weight of int sum_m e_m^2 dt (assumed: ~1e-2 m of a 20 m throw)
+    intervals: 20            # control intervals, excitations piecewise constant (the budget: 40
+                             # intervals took 2x the CPU per iteration and more iterations)
+    substeps: 4              # RK4 steps per interval: h/4 <= 6.25 ms, inside RK4's stability limit
+                             # 2.78/|lambda| = 7.5 ms (|lambda| <= 369 1/s over 300 random states of
+                             # the arm with the ball; measured)
+    hessian: limited-memory  # IPOPT quasi-Newton: the exact Hessian of the 24-state step compiles for
+                             # 218 s (32 MB of C) and costs 2 s CPU per iteration (measured)
+    history: 50              # limited_memory_max_history: 132 iterations, 35 s CPU (IPOPT's default 6
+                             # crawled: 0.007 m of range per iteration at the start; measured)
+    max_iter: 3000           # IPOPT max_iter of the muscle throw
+    multistart:              # seeded, deterministic; full profile:
+                             #   dvc exp run -S ocp.muscles.multistart.starts=50
+      starts: 2              # the default (stage budget <= 45 s wall with 2 workers)
+      seed: 20261222         # start i draws from numpy default_rng([seed, i])
+      within: 0.001          # [-] share of starts within 0.1 % of the best objective
+      distinct: 1.0e-4       # [-] optima closer than this relative objective are one
+    ssp:                     # data/ssp/throw_muscles.ssp: Arm3Native + ArmMuscles + ArmMusclesController
+      step: 1.0e-3           # [s] largest communication step (the OCP interval split evenly)
+      Kp: [0.5, 0.5, 0.2]    # [1/rad] excitation per rad of joint-angle error (assumed)
+      Kd: [0.02, 0.02, 0.01] # [s/rad] excitation per rad/s of joint-rate error (assumed)
+      match_tol: 0.01        # [-] required relative |SSP release speed - OCP| (issue 18)
+      fmu_tol: 1.0e-10       # [-] rtol = atol of Arm3Native's and ArmMuscles' integrators
+
   literature:              # published values beside the model's (docs/throw_literature.md); units:
                            # ball_speed [m/s], *_rate [deg/s], *_torque [N m]
     kageyama2014:

@@ -106,11 +106,13 @@ def step_expression(plant: Plant, tableau):
     return ca.Function("step", [x, u, dt, k], [y])
 
 
-def _library_source(step) -> str:
+def _library_source(step, hessian: bool = True) -> str:
     import casadi as ca
 
     fwd, adj = step.forward(1), step.reverse(1)
     funcs = [step, step.jacobian(), fwd, adj, fwd.jacobian(), adj.jacobian()]
+    if not hessian:  # a quasi-Newton (limited-memory) IPOPT asks for first derivatives only
+        funcs = [step, step.jacobian(), fwd, adj]
     with tempfile.TemporaryDirectory(prefix="arm3_ocp_cg_") as tmp:
         cwd = os.getcwd()
         os.chdir(tmp)  # CasADi's code generator writes into the working directory
@@ -140,14 +142,15 @@ def _compile(source: str, path: Path) -> None:
 
 
 @cache
-def compiled_step(plant: Plant, scheme: str):
+def compiled_step(plant: Plant, scheme: str, hessian: bool = True):
     """The compiled ``step(x, u, dt, k)`` of ``plant`` with ``scheme`` (see the module
     docstring): a CasADi external Function, built on first use and cached on disk (and
-    per process)."""
+    per process). ``hessian`` False leaves out the second-derivative functions (for
+    IPOPT's limited-memory Hessian: a smaller library that compiles much faster)."""
     import casadi as ca
 
     expr = step_expression(plant, tableau(scheme))
-    source = _library_source(expr)
+    source = _library_source(expr, hessian)
     digest = hashlib.sha256((source + " ".join(CFLAGS)).encode()).hexdigest()[:16]
     path = cache_dir() / f"{plant.name}-{scheme}-{digest}.so"
     if not path.exists():

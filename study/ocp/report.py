@@ -142,9 +142,10 @@ def bodies_sentence(params) -> str:
     )
 
 
-def throw_block(params, throws, ms=None, release=None, traj=None) -> str | None:
+def throw_block(params, throws, ms=None, release=None, traj=None, muscle=None) -> str | None:
     """The throw subsection: one row per throw, the best found, drag, active limits, the
-    multistart, the dense checks and peaks, release timing; None without throws."""
+    multistart, the dense checks and peaks, release timing; None without throws.
+    ``muscle``: the ocp_muscles row(s), a column of the plausibility table."""
     if not len(throws) or not (throws.problem == "throw").any():
         return None
     t = params.ocp.throw
@@ -162,7 +163,7 @@ def throw_block(params, throws, ms=None, release=None, traj=None) -> str | None:
         "multistart": multistart_block(params, ms),
         "dense": dense_block(params, throws),
         "timing": timing_block(release),
-        "plausibility": plausibility_block(params, throws),
+        "plausibility": plausibility_block(params, throws, muscle),
     }).rstrip("\n")  # fmt: skip
 
 
@@ -248,6 +249,16 @@ REASONS = {
 }
 
 
+# The same for the muscle-driven throw (its torques do fall with speed).
+MUSCLE_REASONS = {
+    **REASONS,
+    ("elbow_rate", "high"): "the planar muscle set drives a light forearm and hand with no "
+    "trunk to load it",
+    ("wrist_torque", "high"): "the lumped wrist and finger muscles' moment-arm sum exceeds "
+    "the measured isometric strength at that posture",
+}
+
+
 def _model_value(r, quantity: str) -> float:
     _, col, deg = MODEL_QUANTITIES[quantity]
     return math.degrees(r[col]) if deg else float(r[col])
@@ -260,10 +271,14 @@ def _short(source: str) -> str:
     return m.group(1) if m else source
 
 
-def plausibility_block(params, throws: pd.DataFrame) -> str:
+def plausibility_block(params, throws: pd.DataFrame, muscle=None) -> str:
     """The model's main throws beside each published value of ``ocp.literature``, and a
-    sentence for every model value outside a comparable published range."""
+    sentence for every model value outside a comparable published range; ``muscle``: the
+    solved muscle-driven rows, a column of their own."""
     main = throws[throws.problem == "throw"]
+    if muscle is not None and len(muscle[muscle.status == "ok"]):
+        ok = muscle[muscle.status == "ok"]
+        main = pd.concat([main, ok.assign(body=ok.body + " muscle-driven")], ignore_index=True)
     bodies = list(main.body)
     out = [f"| quantity | model ({' / '.join(bodies)}) | published | who / task | measured | "
            "same quantity | source | checked |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
@@ -279,7 +294,8 @@ def plausibility_block(params, throws: pd.DataFrame) -> str:
             side = "high" if v > lit.high * 1.001 else "low" if v < lit.low * 0.999 else None
             if not lit.comparable or side is None:
                 continue
-            why = REASONS.get((lit.quantity, side), "see the scope statement above")
+            reasons = MUSCLE_REASONS if body.endswith("muscle-driven") else REASONS
+            why = reasons.get((lit.quantity, side), "see the scope statement above")
             notes.append(f"The {body} body's {label.split(' [')[0]} ({v:,.1f}) is "
                          f"{'above' if side == 'high' else 'below'} {_short(lit.source)}'s "
                          f"{pub}: {why}.")  # fmt: skip
@@ -555,17 +571,24 @@ def ocp_section(
     ms: pd.DataFrame | None = None,
     release: pd.DataFrame | None = None,
     traj: pd.DataFrame | None = None,
+    muscles: dict | None = None,
 ) -> str:
     """The whole section from the ocp tables (``bvp``: bvp.parquet, for the reaches'
-    unforced comparison)."""
+    unforced comparison; ``muscles``: the ocp_muscles tables ``table``, ``multistart``,
+    ``ssp``, or None)."""
+    from study.ocp.muscle_report import muscle_block
+
     o = params.ocp
+    mus = muscles or {}
+    throws = table[table.problem.str.startswith("throw")]
     return render(TEMPLATE, {
         "schemes": ", then ".join(SCHEME_NAMES[s] for s in o.refine.schemes),
         "ipopt_tol": f"{o.ipopt.tol:g}",
         "ipopt_max_iter": str(o.ipopt.max_iter),
         "round_digits": str(o.round_digits),
-        "throws": throw_block(params, table[table.problem.str.startswith("throw")], ms,
-                              release, traj),
+        "throws": throw_block(params, throws, ms, release, traj, mus.get("table")),
+        "muscles": muscle_block(params, mus.get("table"), mus.get("multistart"), mus.get("ssp"),
+                                throws) if muscles else None,
         "reaches": reach_block(params, table[table.problem.str.startswith("reach")], bvp),
         "refinement": refinement_block(params, refine),
         "closed_loop": closed_loop_block(params, nominal, sens),

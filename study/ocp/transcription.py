@@ -174,10 +174,11 @@ def _casadi():
     return casadi
 
 
-def _solve(nlp, x0, lbx, ubx, lbg, ubg, opts: IpoptSettings, lam=None):
+def _solve(nlp, x0, lbx, ubx, lbg, ubg, opts: IpoptSettings, lam=None, extra=None):
     """IPOPT on ``nlp`` from ``x0``; ``lam`` = (lam_x0, lam_g0), the multipliers of a
     previous solve of the same structure, turns on IPOPT's warm start (a refined mesh
-    re-solved from the coarser optimum then needs a few iterations instead of tens)."""
+    re-solved from the coarser optimum then needs a few iterations instead of tens);
+    ``extra``: further IPOPT options (name without the ``ipopt.`` prefix -> value)."""
     ca = _casadi()
     options = {
         "print_time": False,
@@ -188,6 +189,7 @@ def _solve(nlp, x0, lbx, ubx, lbg, ubg, opts: IpoptSettings, lam=None):
         "ipopt.linear_solver": "mumps",
         "ipopt.mu_strategy": "adaptive",
     }
+    options.update({f"ipopt.{k}": v for k, v in (extra or {}).items()})
     args = {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
     if lam is not None:
         options.update(WARM_START)
@@ -259,9 +261,11 @@ class Transcription:
     layout: Layout
 
 
-def transcribe(plant: Plant, k, mesh: Mesh, *, free_T: bool, n_extra: int = 0) -> Transcription:
+def transcribe(plant: Plant, k, mesh: Mesh, *, free_T: bool, n_extra: int = 0,
+               hessian: bool = True) -> Transcription:  # fmt: skip
     """Multiple shooting of ``plant`` with constants ``k`` (nk,) on ``mesh`` (see the module
-    docstring)."""
+    docstring); ``hessian`` False: the compiled step without second derivatives (for a
+    limited-memory IPOPT)."""
     ca = _casadi()
     N, nx, nu = mesh.intervals, plant.nx, plant.nu
     lay = Layout(N, nx, nu, free_T, n_extra)
@@ -274,7 +278,7 @@ def transcribe(plant: Plant, k, mesh: Mesh, *, free_T: bool, n_extra: int = 0) -
     groups: dict[int, list[int]] = {}
     for j, s in enumerate(mesh.substeps):
         groups.setdefault(s, []).append(j)
-    step = compiled_step(plant, mesh.scheme)
+    step = compiled_step(plant, mesh.scheme, hessian)
     maps = {s: _interval(step, plant, s).map(len(idx)) for s, idx in groups.items()}
 
     def shoot(h):

@@ -3,7 +3,9 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import arm3
 from arm3.anthropometry import TABLES
@@ -164,6 +166,43 @@ class ClosedLoopSettings:
     initial_samples: int = param("-", "members per delta", ge=1)
 
 
+@dataclass(frozen=True, kw_only=True)
+class MuscleSspSettings:
+    """``ocp.muscles.ssp``: data/ssp/throw_muscles.ssp (Arm3Native + ArmMuscles +
+    ArmMusclesController) run as a file in libcosim."""
+
+    step: float = param("s", "largest communication step (h / ceil(h / step))", gt=0, le=1e-3)
+    Kp: Vec3 = param("1/rad", "proportional gains of the excitation controller", ge=0)
+    Kd: Vec3 = param("s/rad", "derivative gains of the excitation controller", ge=0)
+    match_tol: float = param("-", "required relative |SSP release speed - OCP|", gt=0)
+    fmu_tol: float = param("-", "rtol = atol of the native arm's and muscles' integrators", gt=0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MuscleSettings:
+    """``ocp.muscles``: the muscle-driven maximum-range throw (``study.ocp.muscle_throw``):
+    the start posture, ranges, release interval and ball of ``ocp.throw``."""
+
+    muscle_set: str = param(doc="muscle-set file, relative to the repository",
+                            pattern=re.compile(r"^[^/].*\.yaml$"),
+                            pattern_message="must be a relative *.yaml path")  # fmt: skip
+    tendon: str = param(doc="rigid: every tendon rigid; as_set: the file's compliant tendons",
+                        choices=("rigid", "as_set"))  # fmt: skip
+    body: str = param(doc="the body (the muscle set is adult data)", choices=("adult",))
+    effort_weight: float = param("m/s", "weight of int sum_m e_m^2 dt", ge=0)
+    intervals: int = param("-", "control intervals (excitations piecewise constant)", ge=2)
+    substeps: int = param("-", "RK4 steps per interval", ge=1)
+    hessian: str = param(doc="IPOPT's Hessian", choices=("exact", "limited-memory"))
+    history: int = param("-", "IPOPT limited_memory_max_history (limited-memory only)", ge=1)
+    max_iter: int = param("-", "IPOPT max_iter of the muscle throw", ge=1)
+    multistart: MultistartSettings = param(doc="the seeded multistart")
+    ssp: MuscleSspSettings = param(doc="the muscle SSP")
+
+    def check(self, path: str) -> None:
+        if not Path(self.muscle_set).is_file():
+            raise ParamsError(f"{path}.muscle_set", f"no such muscle-set file {self.muscle_set!r}")
+
+
 QUANTITIES = ("ball_speed", "shoulder_rate", "elbow_rate", "wrist_rate", "shoulder_torque",
               "elbow_torque", "wrist_torque")  # fmt: skip
 STATUSES = ("checked", "secondary", "unverified")  # docs/throw_literature.md's status column
@@ -204,4 +243,5 @@ class OcpSettings:
     refine: RefineSettings = param(doc="the mesh refinement")
     replay: ReplaySettings = param(doc="the checks")
     closed_loop: ClosedLoopSettings = param(doc="Arm3.fmu + Arm3Tracker.fmu")
+    muscles: MuscleSettings = param(doc="the muscle-driven throw")
     literature: tuple[Literature, ...] = param(doc="published values, plausibility", keyed=True)

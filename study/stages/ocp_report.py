@@ -19,6 +19,7 @@ import pandas as pd
 
 from study.io import atomic_dir
 from study.ocp.figures import ocp_figures
+from study.ocp.muscle_report import muscle_figure
 from study.ocp.report import ocp_section
 from study.ocp.runs import bodies
 from study.params import load_params
@@ -32,6 +33,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--bvp", help="bvp.parquet: the unforced Table II solutions to compare")
     ap.add_argument("--multistart", help="ocp_multistart.parquet: one row per start")
     ap.add_argument("--release", help="ocp_release.parquet: release-timing rows")
+    for name in ("--muscles", "--muscles-traj", "--muscles-multistart", "--muscles-ssp"):
+        ap.add_argument(name, help="the ocp_muscles stage's tables (all four, or none)")
     a = ap.parse_args(argv)
     params = load_params(a.params)  # validate before anything is written
     table, traj = pd.read_parquet(a.table), pd.read_parquet(a.traj)
@@ -40,12 +43,19 @@ def main(argv: list[str] | None = None) -> int:
     bvp = pd.read_parquet(a.bvp) if a.bvp else None
     ms = pd.read_parquet(a.multistart) if a.multistart else None
     release = pd.read_parquet(a.release) if a.release else None
+    muscles = None
+    if a.muscles:
+        keys = (("table", "muscles"), ("traj", "muscles_traj"),
+                ("multistart", "muscles_multistart"), ("ssp", "muscles_ssp"))  # fmt: skip
+        muscles = {k: pd.read_parquet(getattr(a, f)) for k, f in keys}
     with atomic_dir(a.out) as d:
         lengths = {k: b.lengths for k, b in bodies(params).items()}
         figures = ocp_figures(traj, d, dpi=params.report.dpi, lengths=lengths)
-        (d / "ocp.md").write_text(
-            ocp_section(params, table, refine, figures, nominal, sens, bvp, ms, release, traj)
-        )
+        if muscles:
+            mt = muscles["traj"]
+            figures += muscle_figure(mt if len(mt) else None, d, dpi=params.report.dpi)
+        (d / "ocp.md").write_text(ocp_section(params, table, refine, figures, nominal, sens, bvp,
+                                              ms, release, traj, muscles))  # fmt: skip
     print(f"ocp_report: {a.out}/ocp.md ({len(figures)} figures)")
     return 0
 
