@@ -442,7 +442,30 @@ stages:
     deps:
       - fmu_src
       - models/muscles/arm_planar.yaml
+      - study/__init__.py
+      - study/grids/__init__.py
+      - study/grids/executors.py
+      - study/io/__init__.py
+      - study/io/atomic.py
+      - study/io/layout.py
+      - study/io/mcap.py
+      - study/io/runlog.py
+      - study/io/scene.py
+      - study/ocp/__init__.py
+      - study/ocp/ball.py
+      - study/ocp/cosim.py
+      - study/ocp/dense.py
+      - study/ocp/kernels.py
+      - study/ocp/muscle_cosim.py
+      - study/ocp/muscle_runs.py
+      - study/ocp/muscle_throw.py
+      - study/ocp/runs.py
+      - study/ocp/ssp_run.py
+      - study/ocp/throw.py
+      - study/ocp/transcription.py
       - study/params
+      - study/stages/__init__.py
+      - study/stages/ocp_muscles.py
       - data/fmu/Arm3Native_fmi2.fmu
     params:
       - viewer.log
@@ -488,10 +511,12 @@ stages:
       - study/ocp/figures.py
       - study/ocp/kernels.py
       - study/ocp/multistart.py
+      - study/ocp/muscle_report.py
       - study/ocp/report.md
       - study/ocp/report.py
       - study/ocp/runs.py
       - study/ocp/templates/closed_loop.md
+      - study/ocp/templates/muscle_throw.md
       - study/ocp/templates/reach.md
       - study/ocp/templates/refinement.md
       - study/ocp/templates/throw.md

@@ -35,7 +35,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 from arm3.names import INPUT_NAMES, STATE_NAMES
 
-from study.ocp.cosim import OSP_NS, SSC_NS, SSD_NS, SSP_RUN, SSV_NS, UNITS, _experiment_xml, step_ns
+from study.ocp.cosim import OSP_NS, SSC_NS, SSD_NS, SSP_RUN, SSV_NS, UNITS, step_ns
 
 ARM, MUSCLES, CONTROLLER = "arm", "muscles", "controller"
 SSP_UNITS = {**UNITS, "1": {}}
@@ -81,6 +81,17 @@ def _units_xml() -> str:
     return f"<ssd:Units>{units}</ssd:Units>"
 
 
+def _experiment(stop_time: float, step: float) -> str:
+    """The DefaultExperiment with OSP's fixed-step annotation (libcosim takes its step here)."""
+    algo = f'<osp:FixedStepAlgorithm baseStepSize="{float(step)!r}"/>'
+    return (
+        f'<ssd:DefaultExperiment startTime="0.0" stopTime="{float(stop_time)!r}">'
+        '<ssd:Annotations><ssc:Annotation type="com.opensimulationplatform">'
+        f"<osp:Algorithm>{algo}</osp:Algorithm></ssc:Annotation></ssd:Annotations>"
+        "</ssd:DefaultExperiment>"
+    )
+
+
 def ssd_xml(names, arm_start: dict, muscles_start: dict, gains: dict, stop_time: float,
             step: float) -> str:  # fmt: skip
     """SystemStructure.ssd of the three components (see the module docstring); ``names``:
@@ -112,7 +123,7 @@ def ssd_xml(names, arm_start: dict, muscles_start: dict, gains: dict, stop_time:
         f'xmlns:ssv="{SSV_NS}" xmlns:osp="{OSP_NS}" version="1.0" name="throw_muscles">'
         f'<ssd:System name="throw_muscles"><ssd:Elements>{elements}</ssd:Elements>'
         f"<ssd:Connections>{conn_xml}</ssd:Connections></ssd:System>"
-        f"{_units_xml()}{_experiment_xml(stop_time, step)}"
+        f"{_units_xml()}{_experiment(stop_time, step)}"
         "</ssd:SystemStructureDescription>\n"
     )
 

@@ -108,8 +108,9 @@ def dense_refine(params, res, loaded, prob):
 
 
 def table_row(res: O.OcpResult, d: MT.MuscleDense, first: MT.MuscleDense, prob, resolves: int,
-              params) -> dict:  # fmt: skip
-    """The ``ocp_muscles.parquet`` row of the (refined) best start."""
+              params, loaded) -> dict:  # fmt: skip
+    """The ``ocp_muscles.parquet`` row of the (refined) best start (``loaded``: the arm with
+    the ball)."""
     ms = prob.muscles
     row = {
         "problem": res.problem, "body": res.body, "convention": res.convention,
@@ -124,6 +125,9 @@ def table_row(res: O.OcpResult, d: MT.MuscleDense, first: MT.MuscleDense, prob, 
         "ball_mass": prob.throw.ball.mass, "drag_coefficient": prob.throw.ball.drag_coefficient,
         **{k: float(v) for k, v in res.quantities.items()},
     }  # fmt: skip
+    end = MT.reintegrate(res, loaded, prob, tol=params.ocp.replay.reint_tol)
+    row["reint_dtheta"] = float(np.abs(end[:3] - res.x[-1, :3]).max())
+    row["reint_speed"] = MT.release_outcome(end, loaded, prob)[0]
     before = D.violations(first.arm, prob.ranges, None, None)
     row.update({f"{k}_first": v for k, v in before.items()})
     row.update(D.violations(d.arm, prob.ranges, None, None))
@@ -187,7 +191,7 @@ def run(params) -> dict:
                    result=res, dense=None)  # fmt: skip
         return out
     res, d, first, resolves = dense_refine(params, res, loaded, prob)
-    row = table_row(res, d, first, prob, resolves, params)
+    row = table_row(res, d, first, prob, resolves, params, loaded)
     timing = MT.release_sensitivity(res, loaded, prob, o.throw.release_offsets, o.replay.reint_tol)
     out.update(
         table=round_frame(pd.DataFrame([row]), o.round_digits),

@@ -338,3 +338,19 @@ def activation_violation(d: MuscleDense, ms: M.MuscleSet) -> float:
     a = d.activations(ms.n)
     lo = np.array([m.min_activation for m in ms.muscles])
     return float(max(0.0, (lo - a).max(), (a - 1.0).max()))
+
+
+def reintegrate(res, p, prob: MuscleThrowProblem, *, tol: float) -> np.ndarray:
+    """The state at T (nx,) of one continuous scipy DOP853 run (rtol = atol = ``tol``) from
+    the start under ``res``'s excitations, node to node without resetting: the check of the
+    transcription's own integration error (``casadi_rhs`` of the loaded arm ``p``)."""
+    from scipy.integrate import solve_ivp
+
+    rhs = casadi_rhs(prob.muscles, p)
+    y = np.array(res.x[0], dtype=float)
+    for k in range(res.mesh.intervals):
+        e = np.asarray(res.u[k], dtype=float)
+        sol = solve_ivp(lambda t, z, e=e: rhs(t, z, e), (res.t[k], res.t[k + 1]), y,
+                        method="DOP853", rtol=tol, atol=tol)  # fmt: skip
+        y = sol.y[:, -1]
+    return y
