@@ -252,8 +252,13 @@ REASONS = {
 # The same for the muscle-driven throw (its torques do fall with speed).
 MUSCLE_REASONS = {
     **REASONS,
+    ("ball_speed", "low"): "besides the missing trunk, legs and shoulder axial rotation, the "
+    "muscles' force falls as they shorten faster (force-velocity), which the torque bounds "
+    "ignore",
     ("elbow_rate", "high"): "the planar muscle set drives a light forearm and hand with no "
     "trunk to load it",
+    ("wrist_torque", "low"): "a throw's peak wrist torque is a dynamic value at speed, not "
+    "the isometric strength the source measured",
     ("wrist_torque", "high"): "the lumped wrist and finger muscles' moment-arm sum exceeds "
     "the measured isometric strength at that posture",
 }
