@@ -161,8 +161,10 @@ def reference(res, d, pieces: int, hc: float, gains: dict) -> dict:
 
 
 def build(params, res, d, loaded, prob, arm_fmu, out_dir: Path) -> tuple[Path, dict]:
-    """Build ArmMuscles and ArmMusclesController (FMI 2) into ``out_dir`` and write the SSD;
-    returns (the SSD text's path-free pieces as an archive map, the run's metadata)."""
+    """Build ArmMuscles and ArmMusclesController (FMI 2) into ``out_dir`` (beside their
+    reference.json) and compose the SSD. Returns (archive name under resources/ -> FMU
+    path, {"ssd": the SSD text, "step": communication step [s], "steps": their number}).
+    ``d``: the dense solution sampled on the communication grid."""
     from arm3_fmu.native import muscles as NM
     from arm3_fmu.native import tracker as NT
     from arm3_fmu.runtime.variables import start_values
