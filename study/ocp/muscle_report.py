@@ -62,7 +62,7 @@ def limits_sentence(m, params) -> str:
     if m.release_T >= t.release[1] - 1e-3:
         s += (
             f". The release time sits at the upper end of its interval ({t.release[1]:g} s): "
-            "the muscle-driven arm would take longer to throw"
+            "the optimum is at that bound, so a longer allowed time may throw further"
         )
     return s + "."
 
@@ -74,13 +74,20 @@ def dense_sentence(m, params) -> str:
     before = max(m[f"angle_violation{i}_first"] for i in (1, 2, 3))
     after = max(m[f"angle_violation{i}"] for i in (1, 2, 3))
     ok = after <= rp.angle_tol and m.activation_violation <= rp.bound_tol
+    reint = (
+        f" One continuous DOP853 run from the start under the optimal excitations (the "
+        f"transcription's own integration error, {m.substeps_max} RK4 substeps per interval) "
+        f"ends {m.reint_dtheta:.2g} rad from the OCP's release state and releases the ball at "
+        f"{m.reint_speed:.3f} m/s against {m.release_speed:.3f} m/s "
+        f"({abs(m.reint_speed - m.release_speed) / m.release_speed:.1e} relative)."
+    )
     return (
         f"On the {DENSE_INTEGRATOR} dense solution (<= {1e3 * rp.dense_spacing:g} ms) the "
         f"largest joint-limit excess is {math.degrees(before):.3f} deg before and "
         f"{math.degrees(after):.3f} deg after {int(m.dense_resolves)} dense-driven re-solve(s), "
         f"and the activations leave [a_min, 1] by at most {m.activation_violation:.1e}: "
         f"{'within' if ok else 'NOT within'} the {math.degrees(rp.angle_tol):.2g} deg and "
-        f"{100 * rp.bound_tol:g} % tolerances."
+        f"{100 * rp.bound_tol:g} % tolerances." + reint
     )
 
 
