@@ -166,3 +166,44 @@ def test_a_failed_solve_is_a_row_without_a_motion_log(tmp_path):
     assert out["multistart"].status.tolist() == ["failed"]
     MR.write_mcap(out, params, tmp_path / "mcap")
     assert list((tmp_path / "mcap").iterdir()) == []
+
+
+def _report_tables():
+    import pandas as pd
+
+    m = {"problem": "muscle throw", "body": "adult", "convention": "hanging", "status": "ok",
+         "message": "Solve_Succeeded", "muscles": 18, "release_T": 0.5, "release_speed": 14.0,
+         "release_angle": 0.8, "range": 20.0, "dense_resolves": 1, "substeps_max": 8,
+         "activation_violation": 1e-9, "reint_dtheta": 0.02, "reint_speed": 13.9}  # fmt: skip
+    t = {"problem": "throw", "body": "adult", "status": "ok", "release_T": 0.45,
+         "release_speed": 28.0, "release_angle": 0.8, "range": 60.0}  # fmt: skip
+    for i, (a, b) in enumerate(((10.0, 12.0), (30.0, 70.0), (50.0, 150.0)), 1):
+        m |= {f"peak_rate{i}": a, f"peak_tau{i}": 5.0 * i, f"peak_power{i}": 100.0 * i,
+              f"angle_violation{i}_first": 0.01 * i, f"angle_violation{i}": 1e-4 * i}  # fmt: skip
+        t |= {f"peak_rate{i}": b, f"peak_tau{i}": 9.0 * i, f"peak_power{i}": 900.0 * i}
+    m |= {"peak_force_BRA": 900.0, "peak_force_DELT1": 950.0}
+    ms = pd.DataFrame([{"body": "adult", "start": i, "status": "ok", "objective": -20.0 + 1e-6 * i,
+                        "range": 20.0, "release_speed": 14.0} for i in range(2)])  # fmt: skip
+    ssp = pd.DataFrame([{"status": "ok", "message": "", "step": 1e-3, "release_speed": 14.1,
+                         "ocp_speed": 14.0, "speed_rel": 0.1 / 14.0, "range": 20.2,
+                         "ocp_range": 20.0}])  # fmt: skip
+    return pd.DataFrame([m]), pd.DataFrame([t]), ms, ssp
+
+
+def test_muscle_report_sentences_come_from_the_tables():
+    from study.ocp.muscle_report import muscle_block
+
+    params = load_params(ROOT / "params.yaml")
+    table, throws, ms, ssp = _report_tables()
+    text = muscle_block(params, table, ms, ssp, throws)
+    assert "| adult | muscles | ok | 0.500 | 14.00 |" in text
+    assert "| adult | torques | ok | 0.450 | 28.00 |" in text
+    assert "50% of the torque-driven 28.0 m/s" in text and "lower at every joint" in text
+    assert "DELT1's 950 N" in text
+    assert f"{math.degrees(0.03):.3f} deg before" in text and "after 1 dense-driven" in text
+    assert "best found from 2 starts" in text and "100 % within" in text
+    assert "relative difference 7.1e-03, within 1%" in text
+    assert "upper end of its interval" in text  # T = 0.5 = ocp.throw.release[1]
+    failed = table.assign(status="failed", message="Infeasible_Problem_Detected")
+    text = muscle_block(params, failed, ms.assign(status="failed"), None, throws)
+    assert "failed: Infeasible_Problem_Detected" in text and "50%" not in text
