@@ -15,7 +15,8 @@ re-solves it warm with doubled substeps where a joint limit is passed by more th
 - ``traj``: the dense solution (theta, omega, tau, a_<m>, e_<m>, F_<m>);
 - ``multistart``: one row per start; ``release``: the release-timing rows;
 - ``result``, ``loaded``, ``prob``, ``dense``: the best OcpResult (unrounded), the arm with
-  the ball, the problem and the final dense solution (for the SSP and the MCAP log).
+  the ball, the problem and the final dense solution (for the SSP and the MCAP log; for a
+  failed solve, of IPOPT's last iterate: the SSP only).
 
 A failed solve is a row with status "failed" and IPOPT's message (no motion log).
 """
@@ -187,8 +188,10 @@ def run(params) -> dict:
     out = {"multistart": round_frame(pd.DataFrame([row for _, row in done]), o.round_digits),
            "prob": prob, "loaded": loaded}  # fmt: skip
     if res.status != "ok":
+        # No motion log and no dense row; the dense solution of IPOPT's last iterate still
+        # builds the SSP file (a DVC out), whose row then says the OCP failed.
         out.update(table=pd.DataFrame([failed_row(res, params)]), traj=None, release=None,
-                   result=res, dense=None)  # fmt: skip
+                   result=res, dense=_dense(params, res, loaded, prob))  # fmt: skip
         return out
     res, d, first, resolves = dense_refine(params, res, loaded, prob)
     row = table_row(res, d, first, prob, resolves, params, loaded)

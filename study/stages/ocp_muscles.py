@@ -39,11 +39,10 @@ def main(argv: list[str] | None = None) -> int:
     out = MR.run(params)
     digits = params.ocp.round_digits
     res = out["result"]
-    if res.status == "ok":
-        row = MC.ssp_study(params, res, out["dense"], out["loaded"], out["prob"], a.arm_fmu,
-                           a.ssp)  # fmt: skip
-    else:
-        row = {"master": "none", "status": "failed", "message": f"no throw: {res.message}"}
+    row = MC.ssp_study(params, res, out["dense"], out["loaded"], out["prob"], a.arm_fmu, a.ssp)
+    if res.status != "ok":  # the SSP file holds IPOPT's last iterate: not a throw to match
+        msg = f"the OCP failed ({res.message}); the SSP holds its last iterate"
+        row = {"master": row["master"], "status": "failed", "message": msg}
     if params.study.mcap:
         MR.write_mcap(out, params, a.mcap)
     atomic_parquet(round_frame(pd.DataFrame([row]), digits), a.ssp_table)

@@ -163,6 +163,7 @@ def test_a_failed_solve_is_a_row_without_a_motion_log(tmp_path):
     row = out["table"].iloc[0]
     assert row.status == "failed" and "Maximum_Iterations" in row.message
     assert out["traj"] is None and out["release"] is None
+    assert out["dense"].t.size > 1  # the SSP (a DVC out) is still built, from the last iterate
     assert out["multistart"].status.tolist() == ["failed"]
     MR.write_mcap(out, params, tmp_path / "mcap")
     assert list((tmp_path / "mcap").iterdir()) == []
