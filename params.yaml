@@ -415,7 +415,7 @@ ocp:                       # optimal movements (study/ocp; declared in study/par
     max_iter: 3000           # IPOPT max_iter of the muscle throw
     multistart:              # seeded, deterministic; full profile:
                              #   dvc exp run -S ocp.muscles.multistart.starts=50
-      starts: 1              # the default (budget; measured 1 start 47 s CPU, 60 s wall at load 3;
+      starts: 1              # the default (budget; measured 1 start 35-39 s CPU, 36-41 s wall at load 2-4;
                              # 2 starts 179 s CPU, 213 s wall: start 1 took 520 iterations)
       seed: 20261222         # start i draws from numpy default_rng([seed, i])
       within: 0.001          # [-] share of starts within 0.1 % of the best objective
