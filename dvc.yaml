@@ -468,6 +468,56 @@ stages:
       - data/ssp/throw.ssp
       - data/mcap/ocp
 
+  ocp_muscles:
+    cmd: >-
+      python -m study.stages.ocp_muscles params.yaml --arm-fmu data/fmu/Arm3Native_fmi2.fmu
+      --table data/tables/ocp_muscles.parquet
+      --traj data/tables/ocp_muscles_trajectories.parquet
+      --multistart data/tables/ocp_muscles_multistart.parquet
+      --release data/tables/ocp_muscles_release.parquet
+      --ssp data/ssp/throw_muscles.ssp --ssp-table data/tables/ocp_muscles_ssp.parquet
+      --mcap data/mcap/ocp_muscles
+    deps:
+      - fmu_src
+      - models/muscles/arm_planar.yaml
+      - study/__init__.py
+      - study/grids/__init__.py
+      - study/grids/executors.py
+      - study/io/__init__.py
+      - study/io/atomic.py
+      - study/io/layout.py
+      - study/io/mcap.py
+      - study/io/runlog.py
+      - study/io/scene.py
+      - study/ocp/__init__.py
+      - study/ocp/ball.py
+      - study/ocp/cosim.py
+      - study/ocp/dense.py
+      - study/ocp/kernels.py
+      - study/ocp/muscle_cosim.py
+      - study/ocp/muscle_runs.py
+      - study/ocp/muscle_throw.py
+      - study/ocp/runs.py
+      - study/ocp/ssp_run.py
+      - study/ocp/throw.py
+      - study/ocp/transcription.py
+      - study/params
+      - study/stages/__init__.py
+      - study/stages/ocp_muscles.py
+      - data/fmu/Arm3Native_fmi2.fmu
+    params:
+      - viewer.log
+      - study
+      - ocp
+    outs:
+      - data/tables/ocp_muscles.parquet
+      - data/tables/ocp_muscles_trajectories.parquet
+      - data/tables/ocp_muscles_multistart.parquet
+      - data/tables/ocp_muscles_release.parquet
+      - data/tables/ocp_muscles_ssp.parquet
+      - data/ssp/throw_muscles.ssp
+      - data/mcap/ocp_muscles
+
   ocp_report:
     cmd: >-
       python -m study.stages.ocp_report params.yaml --table data/tables/ocp.parquet
@@ -475,7 +525,12 @@ stages:
       --closed-loop data/tables/ocp_closed_loop.parquet
       --sensitivity data/tables/ocp_sensitivity.parquet --bvp data/tables/bvp.parquet
       --multistart data/tables/ocp_multistart.parquet --release data/tables/ocp_release.parquet
-      --robustness data/tables/ocp_robustness.parquet --out data/report_ocp
+      --robustness data/tables/ocp_robustness.parquet
+      --muscles data/tables/ocp_muscles.parquet
+      --muscles-traj data/tables/ocp_muscles_trajectories.parquet
+      --muscles-multistart data/tables/ocp_muscles_multistart.parquet
+      --muscles-ssp data/tables/ocp_muscles_ssp.parquet
+      --out data/report_ocp
     deps:
       - fmu_src
       - study/__init__.py
@@ -496,11 +551,13 @@ stages:
       - study/ocp/figures.py
       - study/ocp/kernels.py
       - study/ocp/multistart.py
+      - study/ocp/muscle_report.py
       - study/ocp/report.md
       - study/ocp/report.py
       - study/ocp/runs.py
       - study/ocp/ssp_run.py
       - study/ocp/templates/closed_loop.md
+      - study/ocp/templates/muscle_throw.md
       - study/ocp/templates/reach.md
       - study/ocp/templates/refinement.md
       - study/ocp/templates/throw.md
@@ -523,6 +580,10 @@ stages:
       - data/tables/ocp_multistart.parquet
       - data/tables/ocp_release.parquet
       - data/tables/ocp_robustness.parquet
+      - data/tables/ocp_muscles.parquet
+      - data/tables/ocp_muscles_trajectories.parquet
+      - data/tables/ocp_muscles_multistart.parquet
+      - data/tables/ocp_muscles_ssp.parquet
     params:
       - body
       - bvp.cases

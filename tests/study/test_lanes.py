@@ -2,7 +2,7 @@
 processes run side by side after the fmu stage. So each lane must list every stage upstream
 of its own (except fmu) in an order that runs a stage after its inputs, no stage may be in
 both (both would run it at once and one would fail on DVC's read/write lock), no stage may
-write what the other lane reads, and only ``report`` is left for the last ``dvc repro``."""
+write what the other lane reads, and only ``LAST`` is left for the last ``dvc repro``."""
 
 from __future__ import annotations
 
@@ -13,11 +13,11 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = {"fmu"}  # run by `make repro` before the lanes start
-LAST = {"report"}  # run by the final `dvc repro`
+LAST = {"ocp_report", "viewer_opt", "report"}  # run by the final `dvc repro`
 
 
 def lanes() -> dict[str, list[str]]:
-    text = (ROOT / "Makefile").read_text()
+    text = (ROOT / "Makefile").read_text().replace("\\\n", " ")  # join continued lines
     return {
         k: re.search(rf"^{k} := (.*)$", text, re.M).group(1).split() for k in ("LANE_A", "LANE_B")
     }
@@ -62,7 +62,7 @@ def test_lanes_name_stages_and_share_only_fmu():
     assert not a & b, f"stages in both lanes: {sorted(a & b)}"
 
 
-def test_each_lane_lists_its_upstream_in_order_and_leaves_only_report():
+def test_each_lane_lists_its_upstream_in_order_and_leaves_only_last():
     stages = _stages()
     ln = lanes()
     for names in ln.values():
