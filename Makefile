@@ -48,14 +48,14 @@ fmu: venv
 # while a stage's command runs and guards each stage's deps and outs with read/write locks, so
 # two `dvc repro` processes on disjoint parts of the DAG run side by side (DVC's documented way to
 # parallelise; --wait-for-lock makes each wait out the other's bookkeeping). After the shared fmu
-# stage, lane A runs the optimal movements (~240 s of CPU), lane B everything else (~190 s); the
-# last `dvc repro` runs what needs both (ocp_report, viewer_opt, report). Each lane lists its
+# stage, lane A runs the optimal movements and the model files, lane B the rest (measured: both
+# end after ~200 s here); the last `dvc repro` runs what needs both (ocp_report, report). Each lane lists its
 # stages in order and runs them --single-item: even an up-to-date upstream stage (fmu) takes a
 # write lock on its outs when a lane reproduces it, which fails while the other lane reads them
 # (tests/study/test_lanes.py checks that the lists are complete, ordered and disjoint).
-LANE_A := ocp ocp_muscles
+LANE_A := ocp ocp_muscles viewer_ocp models models_report
 LANE_B := bvp bvp_search bvp_report crosscheck crosscheck_report ivp ivp_report grids grids_bvp \
-  t_pred grids_report models models_report viewer_sim
+  t_pred grids_report viewer_main
 repro: venv
 	# DVC deletes a stage's outs before running it, so bad params must stop us before dvc starts.
 	python -m study.params params.yaml

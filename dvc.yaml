@@ -643,10 +643,10 @@ stages:
     outs:
       - data/report_models
 
-  viewer_sim:
+  viewer_main:
     cmd: >-
-      python -m study.stages.viewer params.yaml --mcap data/mcap --out data/report_viewer_sim
-      --families ivp grids
+      python -m study.stages.viewer params.yaml --mcap data/mcap --out data/report_viewer_main
+      --families ivp bvp grids
     deps:
       - fmu_src
       - study/__init__.py
@@ -667,16 +667,17 @@ stages:
       - study/viewer/server.py
       - study/viewer/shots.py
       - data/mcap/ivp
+      - data/mcap/bvp
       - data/mcap/grids
     params:
       - viewer
     outs:
-      - data/report_viewer_sim
+      - data/report_viewer_main
 
-  viewer_opt:
+  viewer_ocp:
     cmd: >-
-      python -m study.stages.viewer params.yaml --mcap data/mcap --out data/report_viewer_opt
-      --families bvp ocp --continued
+      python -m study.stages.viewer params.yaml --mcap data/mcap --out data/report_viewer_ocp
+      --families ocp --continued
     deps:
       - fmu_src
       - study/__init__.py
@@ -696,19 +697,18 @@ stages:
       - study/viewer/report.py
       - study/viewer/server.py
       - study/viewer/shots.py
-      - data/mcap/bvp
       - data/mcap/ocp
     params:
       - viewer
     outs:
-      - data/report_viewer_opt
+      - data/report_viewer_ocp
 
   report:
     cmd: >-
       python -m study.stages.report --out data/report --sections
       data/report_ivp/ivp.md data/report_bvp/bvp.md data/report_grids/grids.md
       data/report_ocp/ocp.md data/report_crosscheck/crosscheck.md data/report_models/models.md
-      data/report_viewer_sim/viewer.md data/report_viewer_opt/viewer.md
+      data/report_viewer_main/viewer.md data/report_viewer_ocp/viewer.md
     deps:
       - fmu_src
       - study/__init__.py
@@ -726,8 +726,8 @@ stages:
       - data/report_ocp
       - data/report_crosscheck
       - data/report_models
-      - data/report_viewer_sim
-      - data/report_viewer_opt
+      - data/report_viewer_main
+      - data/report_viewer_ocp
     outs:
       - data/report
 

@@ -5,7 +5,7 @@
 
 Each section is written by its study's report stage (``ivp_report``, ``bvp_report``,
 ``grids_report``, ``ocp_report``, ``crosscheck_report``, ``models_report``, and the two
-viewer stages ``viewer_sim``, ``viewer_opt``); the PNGs beside a section are copied next to
+viewer stages ``viewer_main``, ``viewer_ocp``); the PNGs beside a section are copied next to
 REPORT.md.
 """
 

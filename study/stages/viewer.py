@@ -1,10 +1,10 @@
-"""DVC stages ``viewer_sim`` and ``viewer_opt``: screenshots of the study's MCAP files in a
+"""DVC stages ``viewer_main`` and ``viewer_ocp``: screenshots of the study's MCAP files in a
 real viewer, for REPORT.md.
 
-    python -m study.stages.viewer params.yaml --mcap data/mcap --out data/report_viewer_sim \
-        --families ivp grids
-    python -m study.stages.viewer params.yaml --mcap data/mcap --out data/report_viewer_opt \
-        --families bvp ocp --continued
+    python -m study.stages.viewer params.yaml --mcap data/mcap --out data/report_viewer_main \
+        --families ivp bvp grids
+    python -m study.stages.viewer params.yaml --mcap data/mcap --out data/report_viewer_ocp \
+        --families ocp --continued
 
 Opens the runs named in ``viewer.runs`` (params.yaml; paths under data/mcap) whose first
 folder is one of ``--families`` (default: all) in Lichtblick (``../shared/viewer``) with their

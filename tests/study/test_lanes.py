@@ -13,7 +13,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = {"fmu"}  # run by `make repro` before the lanes start
-LAST = {"ocp_report", "viewer_opt", "report"}  # run by the final `dvc repro`
+LAST = {"ocp_report", "report"}  # run by the final `dvc repro`
 
 
 def lanes() -> dict[str, list[str]]:

@@ -116,7 +116,7 @@ def dvc_stages() -> dict:
 
 def stage_module(name: str, stage: dict) -> str:
     """The ``study.stages`` module a dvc stage runs: its own name, or for a stage that runs
-    one part of a shared main (``viewer_sim``, ``viewer_opt``: ``viewer``) the name before
+    one part of a shared main (``viewer_main``, ``viewer_ocp``: ``viewer``) the name before
     the last underscore; its docstring must name the stage."""
     cmd = stage["cmd"].split()
     assert cmd[:2] == ["python", "-m"] and cmd[2].startswith("study.stages."), name
@@ -189,7 +189,7 @@ def test_a_report_template_is_a_dep_of_its_report_stage_only():
         rel = path.relative_to(ROOT).as_posix()
         users = sorted(n for n, st in stages.items() if rel in st["deps"])
         study = path.relative_to(STUDY).parts[0]
-        want = {"report": ["report"], "viewer": ["viewer_opt", "viewer_sim"]}.get(
+        want = {"report": ["report"], "viewer": ["viewer_main", "viewer_ocp"]}.get(
             study, [f"{study}_report"]
         )
         assert users == want, (rel, users)
