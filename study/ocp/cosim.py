@@ -77,17 +77,18 @@ def _connector(name: str, kind: str) -> str:
     )
 
 
-def _units_xml() -> str:
+def units_xml(units: dict = UNITS) -> str:
+    """The SSD's ``<ssd:Units>``: each unit of ``units`` (name -> SI base exponents)."""
     units = "".join(
         f'<ssc:Unit name="{u}"><ssc:BaseUnit '
         + " ".join(f'{k}="{v}"' for k, v in base.items())
         + "/></ssc:Unit>"
-        for u, base in UNITS.items()
+        for u, base in units.items()
     )
     return f"<ssd:Units>{units}</ssd:Units>"
 
 
-def _experiment_xml(stop_time: float, step: float) -> str:
+def experiment_xml(stop_time: float, step: float) -> str:
     """DefaultExperiment with OSP's fixed-step annotation: libcosim takes its step from it."""
     return (
         f'<ssd:DefaultExperiment startTime="0.0" stopTime="{float(stop_time)!r}">'
@@ -160,7 +161,7 @@ def ssd_xml(
         f'type="application/x-fmu-sharedlibrary"><ssd:Connectors>{trk_conns}</ssd:Connectors>'
         f"{pset(tracker_start or {})}</ssd:Component>"
         f"</ssd:Elements><ssd:Connections>{conn_xml}</ssd:Connections></ssd:System>"
-        f"{_units_xml()}{_experiment_xml(stop_time, step)}"
+        f"{units_xml()}{experiment_xml(stop_time, step)}"
         "</ssd:SystemStructureDescription>\n"
     )
 
@@ -177,17 +178,23 @@ def write_ssp(
     """Write the SSP archive at ``path`` (deterministic zip: sorted, fixed timestamps) with
     both FMUs under their own file names in ``resources/``; ``stop_time``, ``step`` [s] as
     in ``ssd_xml``."""
-    from study.io import atomic_path
 
     arm_fmu, tracker_fmu = Path(arm_fmu), Path(tracker_fmu)
     if arm_fmu.name == tracker_fmu.name:
         raise ValueError(f"the arm and the tracker share the file name {arm_fmu.name!r}")
     sources = (arm_fmu.name, tracker_fmu.name)
-    entries = {
-        "SystemStructure.ssd": ssd_xml(arm_start, stop_time, step, tracker_start, sources).encode(),
-        f"resources/{sources[0]}": arm_fmu.read_bytes(),
-        f"resources/{sources[1]}": tracker_fmu.read_bytes(),
-    }
+    ssd = ssd_xml(arm_start, stop_time, step, tracker_start, sources)
+    return write_archive(path, ssd, {sources[0]: arm_fmu, sources[1]: tracker_fmu})
+
+
+def write_archive(path: str | Path, ssd: str, fmus: dict) -> Path:
+    """The SSP archive at ``path``: ``SystemStructure.ssd`` and ``fmus`` (name under
+    resources/ -> FMU path), a deterministic zip (sorted, fixed timestamps), written
+    atomically."""
+    from study.io import atomic_path
+
+    entries = {"SystemStructure.ssd": ssd.encode()}
+    entries.update({f"resources/{k}": Path(v).read_bytes() for k, v in fmus.items()})
     with atomic_path(path) as tmp:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
             for name in sorted(entries):

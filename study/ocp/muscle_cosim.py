@@ -28,14 +28,24 @@ import math
 import subprocess
 import sys
 import tempfile
-import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 from arm3.names import INPUT_NAMES, STATE_NAMES
 
-from study.ocp.cosim import OSP_NS, SSC_NS, SSD_NS, SSP_RUN, SSV_NS, UNITS, step_ns
+from study.ocp.cosim import (
+    OSP_NS,
+    SSC_NS,
+    SSD_NS,
+    SSP_RUN,
+    SSV_NS,
+    UNITS,
+    experiment_xml,
+    step_ns,
+    units_xml,
+    write_archive,
+)
 
 ARM, MUSCLES, CONTROLLER = "arm", "muscles", "controller"
 SSP_UNITS = {**UNITS, "1": {}}
@@ -71,27 +81,6 @@ def _bindings(values: dict) -> str:
     )
 
 
-def _units_xml() -> str:
-    units = "".join(
-        f'<ssc:Unit name="{u}"><ssc:BaseUnit '
-        + " ".join(f'{k}="{v}"' for k, v in base.items())
-        + "/></ssc:Unit>"
-        for u, base in SSP_UNITS.items()
-    )
-    return f"<ssd:Units>{units}</ssd:Units>"
-
-
-def _experiment(stop_time: float, step: float) -> str:
-    """The DefaultExperiment with OSP's fixed-step annotation (libcosim takes its step here)."""
-    algo = f'<osp:FixedStepAlgorithm baseStepSize="{float(step)!r}"/>'
-    return (
-        f'<ssd:DefaultExperiment startTime="0.0" stopTime="{float(stop_time)!r}">'
-        '<ssd:Annotations><ssc:Annotation type="com.opensimulationplatform">'
-        f"<osp:Algorithm>{algo}</osp:Algorithm></ssc:Annotation></ssd:Annotations>"
-        "</ssd:DefaultExperiment>"
-    )
-
-
 def ssd_xml(names, arm_start: dict, muscles_start: dict, gains: dict, stop_time: float,
             step: float) -> str:  # fmt: skip
     """SystemStructure.ssd of the three components (see the module docstring); ``names``:
@@ -123,25 +112,9 @@ def ssd_xml(names, arm_start: dict, muscles_start: dict, gains: dict, stop_time:
         f'xmlns:ssv="{SSV_NS}" xmlns:osp="{OSP_NS}" version="1.0" name="throw_muscles">'
         f'<ssd:System name="throw_muscles"><ssd:Elements>{elements}</ssd:Elements>'
         f"<ssd:Connections>{conn_xml}</ssd:Connections></ssd:System>"
-        f"{_units_xml()}{_experiment(stop_time, step)}"
+        f"{units_xml(SSP_UNITS)}{experiment_xml(stop_time, step)}"
         "</ssd:SystemStructureDescription>\n"
     )
-
-
-def write_ssp(path, fmus: dict, ssd: str) -> Path:
-    """The archive at ``path`` (deterministic zip): SystemStructure.ssd and ``fmus``
-    (archive name under resources/ -> FMU path)."""
-    from study.io import atomic_path
-
-    entries = {"SystemStructure.ssd": ssd.encode()}
-    entries.update({f"resources/{k}": Path(v).read_bytes() for k, v in fmus.items()})
-    with atomic_path(path) as tmp:
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-            for name in sorted(entries):
-                info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
-                info.compress_type = zipfile.ZIP_DEFLATED
-                z.writestr(info, entries[name])
-    return Path(path)
 
 
 def comm_grid(T: float, intervals: int, step: float) -> tuple[int, float]:
@@ -232,5 +205,5 @@ def ssp_study(params, res, d, loaded, prob, arm_fmu, ssp_out) -> dict:
     """Build the system, write ``ssp_out``, run it as a file; the row (``ssp_row``)."""
     with tempfile.TemporaryDirectory(prefix="arm3_mssp_") as tmp:
         fmus, meta = build(params, res, d, loaded, prob, arm_fmu, Path(tmp))
-        write_ssp(ssp_out, fmus, meta["ssd"])
+        write_archive(ssp_out, meta["ssd"], fmus)
     return ssp_row(run_file(ssp_out), res, loaded, prob, meta["steps"])

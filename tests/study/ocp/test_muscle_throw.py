@@ -137,7 +137,7 @@ def test_muscle_ssp_runs_as_a_file_and_reproduces_the_ocp(solved, tmp_path):
     with_body = dataclasses.replace(params.ocp.muscles, body="adult")
     params = dataclasses.replace(params, ocp=dataclasses.replace(params.ocp, muscles=with_body))
     fmus, meta = MC.build(params, res, d, LOADED, PROB, arm, tmp_path)
-    MC.write_ssp(path, fmus, meta["ssd"])
+    MC.write_archive(path, meta["ssd"], fmus)
     with zipfile.ZipFile(path) as z:
         root = ET.fromstring(z.read("SystemStructure.ssd"))
     ns = {"ssd": MC.SSD_NS, "ssc": MC.SSC_NS}
