@@ -88,6 +88,15 @@ def units_xml(units: dict = UNITS) -> str:
     return f"<ssd:Units>{units}</ssd:Units>"
 
 
+def connections_xml(conns) -> str:
+    """The SSD connections of ``conns``: (start element, connector, end element, connector)."""
+    return "".join(
+        f'<ssd:Connection startElement="{a}" startConnector="{b}" endElement="{c}" '
+        f'endConnector="{d}"/>'
+        for a, b, c, d in conns
+    )
+
+
 def experiment_xml(stop_time: float, step: float) -> str:
     """DefaultExperiment with OSP's fixed-step annotation: libcosim takes its step from it."""
     return (
@@ -144,11 +153,7 @@ def ssd_xml(
     conns = [(ARM, n, TRACKER, n) for n in STATE_NAMES] + [
         (TRACKER, n, ARM, n) for n in INPUT_NAMES
     ]
-    conn_xml = "".join(
-        f'<ssd:Connection startElement="{a}" startConnector="{b}" endElement="{c}" '
-        f'endConnector="{d}"/>'
-        for a, b, c, d in conns
-    )
+    conn_xml = connections_xml(conns)
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         f'<ssd:SystemStructureDescription xmlns:ssd="{SSD_NS}" xmlns:ssc="{SSC_NS}" '
@@ -219,10 +224,11 @@ def step_ns(h: float) -> int:
     return max(1, int(round(h * 1e9)))
 
 
-def run_libcosim(ssp_path) -> LoopRun:
-    """Run the .ssp file in libcosim as it stands: ``ssp_run.py`` in a fresh interpreter
-    that imports libcosimpy only, the step, stop time, start state and gains all from the
-    SSD; the arm's states and the tracker's torques after every step."""
+def run_ssp_file(ssp_path) -> dict:
+    """Run an .ssp file in libcosim as it stands: ``ssp_run.py`` in a fresh interpreter that
+    imports libcosimpy only (step, stop time, start state and gains all from the SSD). Its
+    JSON result (status, message, t, values); without one (the interpreter died), status
+    "error" with its last stderr line and no values."""
     with tempfile.TemporaryDirectory(prefix="arm3_ssp_") as tmp:
         dest = Path(tmp) / "run.json"
         proc = subprocess.run(
@@ -231,9 +237,17 @@ def run_libcosim(ssp_path) -> LoopRun:
         )  # fmt: skip
         if not dest.exists():
             msg = proc.stderr.strip().splitlines()[-1:] or [f"exit {proc.returncode}"]
-            return LoopRun(np.empty(0), np.empty((0, 6)), np.empty((0, 3)), "error", msg[0])
-        out = json.loads(dest.read_text())
+            return {"status": "error", "message": msg[0], "t": [], "values": {}}
+        return json.loads(dest.read_text())
+
+
+def run_libcosim(ssp_path) -> LoopRun:
+    """``run_ssp_file`` on throw.ssp: the arm's states and the tracker's torques after every
+    step."""
+    out = run_ssp_file(ssp_path)
     v = out["values"]
+    if not v:
+        return LoopRun(np.empty(0), np.empty((0, 6)), np.empty((0, 3)), "error", out["message"])
 
     def cols(comp: str, names) -> np.ndarray:  # (n_steps, len(names))
         return np.array([v[f"{comp}.{n}"] for n in names], float).T

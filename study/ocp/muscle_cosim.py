@@ -17,7 +17,7 @@ muscles tau1..3 -> arm. Units on every connector (rad, rad/s, N.m, 1), declared 
 ``ssd:Units``; the step in the DefaultExperiment's OSP annotation. The communication step
 is h / ceil(h / ``ocp.muscles.ssp.step``) (h the OCP's control interval), in whole ns.
 
-``run_file`` runs the archive as a file: ``study/ocp/ssp_run.py`` (libcosimpy only) in a
+``cosim.run_ssp_file`` runs the archive as a file: ``study/ocp/ssp_run.py`` (libcosimpy only) in a
 fresh interpreter.
 """
 
@@ -25,8 +25,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -38,10 +36,11 @@ from study.ocp.cosim import (
     OSP_NS,
     SSC_NS,
     SSD_NS,
-    SSP_RUN,
     SSV_NS,
     UNITS,
+    connections_xml,
     experiment_xml,
+    run_ssp_file,
     step_ns,
     units_xml,
     write_archive,
@@ -101,11 +100,7 @@ def ssd_xml(names, arm_start: dict, muscles_start: dict, gains: dict, stop_time:
     conns += [(ARM, n, CONTROLLER, n) for n in STATE_NAMES]
     conns += [(CONTROLLER, n, MUSCLES, n) for n in exc]
     conns += [(MUSCLES, n, ARM, n) for n in INPUT_NAMES]
-    conn_xml = "".join(
-        f'<ssd:Connection startElement="{a}" startConnector="{b}" endElement="{c}" '
-        f'endConnector="{d}"/>'
-        for a, b, c, d in conns
-    )
+    conn_xml = connections_xml(conns)
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         f'<ssd:SystemStructureDescription xmlns:ssd="{SSD_NS}" xmlns:ssc="{SSC_NS}" '
@@ -163,21 +158,6 @@ def build(params, res, d, loaded, prob, arm_fmu, out_dir: Path) -> tuple[Path, d
     return fmus, {"ssd": ssd, "step": hc, "steps": N * pieces}
 
 
-def run_file(ssp_path) -> dict:
-    """Run the .ssp file in libcosim as it stands (``ssp_run.py``, a fresh interpreter that
-    imports libcosimpy only); its JSON result (status, message, t, values)."""
-    with tempfile.TemporaryDirectory(prefix="arm3_ssp_m_") as tmp:
-        dest = Path(tmp) / "run.json"
-        proc = subprocess.run(
-            [sys.executable, str(SSP_RUN), str(Path(ssp_path).resolve()), str(dest)],
-            capture_output=True, text=True, cwd=tmp,
-        )  # fmt: skip
-        if not dest.exists():
-            msg = proc.stderr.strip().splitlines()[-1:] or [f"exit {proc.returncode}"]
-            return {"status": "error", "message": msg[0], "t": [], "values": {}}
-        return json.loads(dest.read_text())
-
-
 def ssp_row(out: dict, res, loaded, prob, steps: int) -> dict:
     """The ``ocp_muscles_ssp.parquet`` row: the arm's state after the last step, flown as the
     OCP's release; relative differences from the OCP's release speed and range."""
@@ -206,4 +186,4 @@ def ssp_study(params, res, d, loaded, prob, arm_fmu, ssp_out) -> dict:
     with tempfile.TemporaryDirectory(prefix="arm3_mssp_") as tmp:
         fmus, meta = build(params, res, d, loaded, prob, arm_fmu, Path(tmp))
         write_archive(ssp_out, meta["ssd"], fmus)
-    return ssp_row(run_file(ssp_out), res, loaded, prob, meta["steps"])
+    return ssp_row(run_ssp_file(ssp_out), res, loaded, prob, meta["steps"])

@@ -146,7 +146,7 @@ def test_muscle_ssp_runs_as_a_file_and_reproduces_the_ocp(solved, tmp_path):
     assert len(root.findall(".//ssd:Connection", ns)) == 6 + 6 + RIGID.n + 3
     names = {p.get("name") for p in root.iter(f"{{{MC.SSV_NS}}}Parameter")}
     assert {"Kp1", "Kd3", "theta1_0", "omega3_0", "m3", "hanging"} <= names
-    row = MC.ssp_row(MC.run_file(path), res, LOADED, PROB, meta["steps"])
+    row = MC.ssp_row(MC.run_ssp_file(path), res, LOADED, PROB, meta["steps"])
     assert row["status"] == "ok", row["message"]
     assert row["speed_rel"] <= params.ocp.muscles.ssp.match_tol
 
